@@ -406,6 +406,13 @@ class RelaxationSpec(_Strict):
         "what holds it (its lines end at their friction limit), rest, then the disk-line bonds "
         "and a final equilibrium check.",
     )
+    cement_lines_at_rest: list[str] | None = Field(
+        default=None,
+        description="Method creep: the lines (of those with sigma_a > 0) whose disk-line bonds "
+        "form once the slab is at rest; null: all of them. A line left out starts the run at "
+        "its residual, friction-only strength: the creep that brought the slab onto its "
+        "buttress sheared it by far more than a bond's eps_t * l (docs/preparation.md).",
+    )
 
 
 class PreparationSpec(_Strict):
@@ -1161,6 +1168,22 @@ def _check_solver_run(case: Case, problems: list[Problem]) -> None:
             f"Δt ≤ 0.05·sqrt(r_min/g) = {dt_max:.3g} s",
             f"set run.preparation.relaxation.dt_s ≤ {dt_max:.3g}",
         ))
+    cement = case.run.preparation.relaxation.cement_lines_at_rest
+    for i, name in enumerate(cement or []):
+        if name not in case.lines:
+            problems.append(Problem(
+                f"run.preparation.relaxation.cement_lines_at_rest[{i}]",
+                f"unknown line '{name}'; lines with a strength: {', '.join(case.lines) or '(none)'}",
+                f"use a name of the lines section{_closest(name, list(case.lines))}"))
+        elif not case.lines[name].sigma_a_n_m > 0:
+            problems.append(Problem(
+                f"run.preparation.relaxation.cement_lines_at_rest[{i}]",
+                f"line '{name}' has sigma_a_n_m = 0: it has no cohesion to form",
+                f"remove '{name}' or give lines.{name}.sigma_a_n_m > 0"))
+    if cement is not None and case.run.preparation.relaxation.method != "creep":
+        problems.append(Problem("run.preparation.relaxation.cement_lines_at_rest",
+                                "only used by method: creep",
+                                "set method: creep or remove cement_lines_at_rest"))
     run = case.run
     if run.duration_s is None and run.stop is None:
         problems.append(Problem("run", "no end: neither duration_s nor stop",

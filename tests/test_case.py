@@ -211,6 +211,12 @@ def test_every_problem_is_reported_at_once():
          "invalid value 'max'"),
         (lambda d: d["triggers"]["water_table"].__setitem__("final_height_m", "40 m"),
          "triggers.water_table.final_height_m", "expected a number"),
+        (lambda d: d["run"]["preparation"]["relaxation"].__setitem__(
+            "cement_lines_at_rest", ["BF", "SRR"]),
+         "run.preparation.relaxation.cement_lines_at_rest[1]", "unknown line 'SRR'"),
+        (lambda d: d["run"]["preparation"]["relaxation"].__setitem__(
+            "cement_lines_at_rest", ["SS"]),
+         "run.preparation.relaxation.cement_lines_at_rest[0]", "no cohesion to form"),
     ],
 )
 def test_more_cross_field_errors(edit, path, needle):

@@ -138,7 +138,9 @@ def _method_options(case) -> dict:
 
     method = relaxation_method(case)
     if method == "creep":
-        return {"method": method, "pre_settle_s": CREEP_PRE_SETTLE_S, "ramp_s": CREEP_RAMP_S}
+        return {"method": method, "pre_settle_s": CREEP_PRE_SETTLE_S, "ramp_s": CREEP_RAMP_S,
+                "cement_lines": getattr(case.run.preparation.relaxation,
+                                        "cement_lines_at_rest", None)}
     return {"method": method}
 
 

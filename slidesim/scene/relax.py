@@ -278,6 +278,12 @@ collapse (KE peak at ≈ 0.8 s in quick.yaml, ≈ 0.35 s in full.yaml) is over, 
 then survive it (bonded on the deposit itself, 2 338 of quick.yaml's 2 778 slab bonds break)."""
 CREEP_RAMP_S = 4.0
 """s, the time over which the lines' μ_s would return to their own values at creep speed."""
+CREEP_RAMP_CAP = 20
+"""The ramp gives up after this many × ``ramp_s`` of simulated time with the lines' μ_s still
+above their own (the slab keeps creeping: it has no frictional equilibrium on its lines)."""
+CREEP_HOLD_MARGIN = 0.1
+"""On a stalled ramp, the lines are held this fraction of the ramp's range stickier than the
+least sticky μ_s of its last ``ramp_s`` while the slab comes to rest and is cemented."""
 """The preparation orders of :func:`relax_slope` (docs/preparation.md)."""
 
 
@@ -314,7 +320,9 @@ class SlopeRelaxation:
     (:func:`bond_counts`) after every bond was created and at the end; pre_settle_s ("creep"):
     simulated time of plain frictional settling, no bonds, before the slab was cemented (0: on
     the deposit); mobilisation: :func:`line_mobilisation` at the end of each stage
-    ("settle", "equilibrate").
+    ("settle", "equilibrate"); cemented_at_mu_s ("creep"): by line, the μ_s the cemented lines
+    were held at while the slab came to rest and their disk–line bonds formed, when the ramp
+    stalled above their own μ_s (empty: cemented at their own μ_s).
     """
 
     settle: RelaxationReport
@@ -327,6 +335,7 @@ class SlopeRelaxation:
     method: str = "settle_then_bond"
     pre_settle_s: float = 0.0
     mobilisation: dict = field(default_factory=dict)
+    cemented_at_mu_s: dict = field(default_factory=dict)
 
     @property
     def reached(self) -> bool:
@@ -352,7 +361,8 @@ class SlopeRelaxation:
                 "bonds_created_by_kind": dict(self.bonds_created_by_kind),
                 "bonds_final_by_kind": dict(self.bonds_final_by_kind),
                 "pre_settle_s": self.pre_settle_s,
-                "mobilisation": {k: dict(v) for k, v in self.mobilisation.items()}}
+                "mobilisation": {k: dict(v) for k, v in self.mobilisation.items()},
+                "cemented_at_mu_s": dict(self.cemented_at_mu_s)}
 
     @classmethod
     def from_dict(cls, d: dict) -> "SlopeRelaxation":
@@ -362,7 +372,8 @@ class SlopeRelaxation:
                    int(d["bonds_created"]), int(d["bonds_broken"]), dict(d["settle_line_mu_s"]),
                    dict(d["bonds_created_by_kind"]), dict(d["bonds_final_by_kind"]),
                    str(d.get("method", "settle_then_bond")), float(d.get("pre_settle_s", 0.0)),
-                   {k: dict(v) for k, v in d.get("mobilisation", {}).items()})
+                   {k: dict(v) for k, v in d.get("mobilisation", {}).items()},
+                   dict(d.get("cemented_at_mu_s", {})))
 
 
 def relax_slope(sim, criterion: RelaxationCriterion, settle_line_mu_s: float = SETTLE_LINE_MU_S,
@@ -370,7 +381,8 @@ def relax_slope(sim, criterion: RelaxationCriterion, settle_line_mu_s: float = S
                 progress: Callable[[str, dict], None] | None = None,
                 raise_if_not_reached: bool = False, dt: float | None = None,
                 method: str = "settle_then_bond", pre_settle_s: float = 0.0,
-                ramp_s: float = 0.0, creep_speed: float | None = None) -> SlopeRelaxation:
+                ramp_s: float = 0.0, creep_speed: float | None = None,
+                cement_lines=None) -> SlopeRelaxation:
     """Relax a deposited slope to a cemented static equilibrium (docs/preparation.md).
 
     ``sim`` as built by :func:`slidesim.scene.build.build_simulation` (no bonds yet). The
@@ -392,6 +404,8 @@ def relax_slope(sim, criterion: RelaxationCriterion, settle_line_mu_s: float = S
     whole ``criterion`` (its own max_time). Not reaching it warns (or raises) as :func:`relax`.
     ``dt`` (s): relax every stage with this time step instead of ``sim.dt``; ``sim.dt`` is
     restored at the end and the contact impulses (the warm start) are rescaled to it.
+    ``cement_lines`` ("creep"): the lines whose disk–line bonds form at rest (None: every
+    cemented line); the others start at their residual, friction-only strength.
     """
     if method not in METHODS:
         raise ValueError(f"relaxation method {method!r}: one of {', '.join(METHODS)}")
@@ -407,7 +421,7 @@ def relax_slope(sim, criterion: RelaxationCriterion, settle_line_mu_s: float = S
             return _relax_creep(sim, criterion, equilibrate, progress, raise_if_not_reached,
                                 pre_settle_s, settle_line_mu_s, ramp_s,
                                 creep_speed if creep_speed is not None
-                                else CREEP_SPEED_FACTOR * criterion.max_velocity)
+                                else CREEP_SPEED_FACTOR * criterion.max_velocity, cement_lines)
         return _relax_slope(sim, criterion, settle_line_mu_s, equilibrate, progress,
                             raise_if_not_reached)
     finally:
@@ -444,9 +458,10 @@ def create_bonds_warm(sim) -> int:
     return created
 
 
-def _create_bonds_of(sim, kind: str | None = None) -> int:
+def _create_bonds_of(sim, kind: str | None = None, lines=None) -> int:
     """:func:`create_bonds_warm` restricted to "disk_disk" or "disk_line" pairs (σ_a of the
-    other pairs is set to 0 for the call and restored); None: every pair."""
+    other pairs is set to 0 for the call and restored); None: every pair. ``lines`` (with
+    "disk_line"): only these lines' bonds (None: every line)."""
     from slidesim.interactions import Interaction
 
     table = sim.table
@@ -457,6 +472,9 @@ def _create_bonds_of(sim, kind: str | None = None) -> int:
         others = [(line, d) for line in sim.lines.names for d in domains]
     else:
         others = [(a, b) for i, a in enumerate(domains) for b in domains[i:]]
+        if lines is not None:
+            others += [(line, d) for line in sim.lines.names if line not in lines
+                       for d in domains]
     saved = {}
     for a, b in others:
         inter = table.get(a, b)
@@ -492,19 +510,28 @@ def _restore(sim, original: dict) -> None:
 
 
 def _ramp_line_friction(sim, original: dict, ramp_s: float, notify,
-                        creep_speed: float) -> float:
+                        creep_speed: float) -> tuple[float, dict]:
     """Bring the stuck lines' μ_s back down to ``original`` while the slab creeps; returns the
-    peak KE. The lines' μ_s starts at the friction each line uses now (|T|/N, at least its own
-    μ_s) and moves toward its own value by (start − own) Δt / ``ramp_s`` per step while the mean
-    disk speed is below ``creep_speed`` (m/s), and back up by the same amount while it is
-    above (never above the start), until every line is at its own μ_s; then they are restored.
+    peak KE and, if the ramp stalled, the μ_s to hold each line at (else {}). The lines' μ_s
+    starts at the friction each line uses now (|T|/N, at least its own μ_s) and moves toward
+    its own value by (start − own) Δt / ``ramp_s`` per step while the mean disk speed is below
+    ``creep_speed`` (m/s), and back up by the same amount while it is above (never above the
+    start), until every line is at its own μ_s; then they are restored.
 
     Why: a slab released at once slides, hits its buttress and stops by impact. The impact
     loads the buttress more than the statics need, and the (statically indeterminate) rigid
     packing keeps that share, leaving the line below its friction limit (quick.yaml: SR at
     0.90 of μN'). Lowered slowly, with the slab held to a creep, the friction lets it arrive on
     its buttress at rest, and every further decrease of μ_s is taken up by the buttress with the
-    line at its new limit."""
+    line at its new limit.
+
+    Stall: a slab that has no frictional equilibrium at its lines' own μ_s (full.yaml: limit
+    equilibrium without SR's cohesion gives FS = 1.0002) keeps creeping and the ramp dithers
+    above the lines' values. After ``CREEP_RAMP_CAP`` × ``ramp_s`` the ramp stops and returns
+    the hold values: the least sticky μ_s of the last ``ramp_s``, ``CREEP_HOLD_MARGIN`` of the
+    range stickier (the slab then comes to rest, and the lines' cohesion takes up the rest
+    once they are cemented: the slab was cemented at rest at the lowest friction it stood on).
+    """
     from slidesim.interactions import Interaction
 
     table = sim.table
@@ -515,6 +542,7 @@ def _ramp_line_friction(sim, original: dict, ramp_s: float, notify,
         start[(line, domain)] = min(table.get(line, domain).mu_s, max(demand, inter.mu_s))
     n_full = max(1, int(math.ceil(ramp_s / sim.dt - 1e-9)))
     f = 0.0        # 0: start values, 1: the lines' own
+    recent = np.zeros(n_full)      # f over the last n_full steps (a ring)
     peak = 0.0
     steps = 0
     t0 = time.perf_counter()
@@ -522,26 +550,32 @@ def _ramp_line_friction(sim, original: dict, ramp_s: float, notify,
         while f < 1.0:
             speed = float(np.mean(np.linalg.norm(sim.disks.v, axis=1)))
             f = min(1.0, f + 1.0 / n_full) if speed < creep_speed else max(0.0, f - 1.0 / n_full)
+            recent[steps % n_full] = f
             for key, inter in original.items():
                 mu = start[key] + f * (inter.mu_s - start[key])
                 table.set(*key, Interaction(**{**inter.__dict__, "mu_s": mu}))
             stats = sim.step()
             steps += 1
             peak = max(peak, stats.kinetic_energy)
-            if steps % 50 == 0 or f >= 1.0:
+            stalled = f < 1.0 and steps >= CREEP_RAMP_CAP * n_full
+            if steps % 50 == 0 or f >= 1.0 or stalled:
                 notify("relax", {"stage": "ramp", "t": sim.t, "steps": steps,
                                  "kinetic_energy": stats.kinetic_energy, "ke_ratio": f,
                                  "max_velocity": stats.max_velocity, "sweeps": stats.sweeps,
                                  "quiet_s": 0.0, "wall_s": time.perf_counter() - t0})
-            if steps > 20 * n_full:
-                break      # the relaxation below reports whether the slab came to rest
+            if stalled:
+                hold = max(0.0, float(recent.min()) - CREEP_HOLD_MARGIN)
+                return peak, {key: start[key] + hold * (inter.mu_s - start[key])
+                              for key, inter in original.items()}
     finally:
         _restore(sim, original)
-    return peak
+    return peak, {}
 
 
 def _relax_creep(sim, criterion, equilibrate, progress, raise_if_not_reached, pre_settle_s,
-                 settle_line_mu_s, ramp_s, creep_speed):
+                 settle_line_mu_s, ramp_s, creep_speed, cement_lines=None):
+    from slidesim.interactions import Interaction
+
     notify = progress or (lambda stage, info: None)
     if pre_settle_s > 0:
         pre = RelaxationCriterion(criterion.max_velocity, criterion.kinetic_energy_ratio,
@@ -561,14 +595,22 @@ def _relax_creep(sim, criterion, equilibrate, progress, raise_if_not_reached, pr
     created = _create_bonds_of(sim, "disk_disk")
     notify("bonds", {"n_bonds": created, "by_kind": bond_counts(sim), "stage": "slab"})
     before = sim.bonds.n
-    ramp_peak = (_ramp_line_friction(sim, raised, ramp_s, notify, creep_speed)
-                 if raised else 0.0)
-    settle = relax(sim, criterion, reference_peak=ramp_peak,
-                   progress=lambda info: notify("relax", {"stage": "creep", **info}),
-                   raise_if_not_reached=raise_if_not_reached)
-    broken = before - sim.bonds.n
-    mobilisation = {"settle": line_mobilisation(sim)}
-    n_line = _create_bonds_of(sim, "disk_line")
+    ramp_peak, hold = (_ramp_line_friction(sim, raised, ramp_s, notify, creep_speed)
+                       if raised else (0.0, {}))
+    for key, mu in hold.items():          # stalled: rest at the hold friction
+        sim.table.set(*key, Interaction(**{**raised[key].__dict__, "mu_s": mu}))
+    try:
+        settle = relax(sim, criterion, reference_peak=ramp_peak,
+                       progress=lambda info: notify("relax", {"stage": "creep", **info}),
+                       raise_if_not_reached=raise_if_not_reached)
+        broken = before - sim.bonds.n
+        mobilisation = {"settle": line_mobilisation(sim)}
+        n_line = _create_bonds_of(sim, "disk_line", cement_lines)
+    finally:
+        _restore(sim, {key: raised[key] for key in hold})
+    cemented_at = {}
+    for (line, _), mu in hold.items():
+        cemented_at[line] = max(cemented_at.get(line, 0.0), float(mu))
     created += n_line
     created_by_kind = bond_counts(sim)
     created_by_kind["disk_disk"] += broken      # created, whether intact now or not
@@ -582,7 +624,7 @@ def _relax_creep(sim, criterion, equilibrate, progress, raise_if_not_reached, pr
         broken += before - sim.bonds.n
         mobilisation["equilibrate"] = line_mobilisation(sim)
     return SlopeRelaxation(settle, report, created, broken, {}, created_by_kind,
-                           bond_counts(sim), "creep", float(pre_time), mobilisation)
+                           bond_counts(sim), "creep", float(pre_time), mobilisation, cemented_at)
 
 
 def _relax_slope(sim, criterion, settle_line_mu_s, equilibrate, progress, raise_if_not_reached):

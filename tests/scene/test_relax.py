@@ -1,5 +1,6 @@
 """Relaxation under gravity: the criterion is reached and reported; not reaching it is loud."""
 
+import math
 import warnings
 
 import numpy as np
@@ -156,6 +157,46 @@ def test_creep_method_cements_the_lines_at_rest(case_and_packing):
     assert again.as_dict() == result.as_dict()
     with pytest.raises(ValueError, match="method"):
         relax_slope(sim, RelaxationCriterion.from_case(case), method="nope")
+
+
+def test_creep_ramp_that_stalls_cements_the_lines_at_the_hold_friction(case_and_packing):
+    """A slab that never slows below the creep speed (creep_speed = 0 here: the ramp can only
+    go back up) stalls the ramp after CREEP_RAMP_CAP × ramp_s; the lines are then held at the
+    hold friction while the slab comes to rest and is cemented, and restored afterwards."""
+    from slidesim.scene.relax import CREEP_RAMP_CAP, SETTLE_LINE_MU_S
+
+    case, packing = case_and_packing
+    sim = build_simulation(case, packing)
+    ramps = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RelaxationWarning)
+        result = relax_slope(sim, RelaxationCriterion.from_case(case), method="creep",
+                             pre_settle_s=0.3, ramp_s=0.05, creep_speed=0.0,
+                             progress=lambda s, i: ramps.append(i) if i.get("stage") == "ramp"
+                             else None)
+    assert result.reached
+    n_full = math.ceil(0.05 / sim.dt - 1e-9)
+    assert ramps[-1]["steps"] == CREEP_RAMP_CAP * n_full and ramps[-1]["ke_ratio"] == 0.0
+    # held at the ramp's start (f = 0 throughout): the friction the floor used then (|T|/N,
+    # ≈ 0 on this flat floor), at least its own 0.5, at most the sticky 1.0
+    held = result.cemented_at_mu_s["floor"]
+    assert 0.5 <= held <= SETTLE_LINE_MU_S
+    assert sim.table.get("floor", "lower").mu_s == 0.5        # restored after cementing
+    assert result.bonds_final_by_kind["line:floor"] > 0
+    assert type(result).from_dict(result.as_dict()).cemented_at_mu_s == {"floor": held}
+
+
+def test_creep_cements_only_the_listed_lines(case_and_packing):
+    case, packing = case_and_packing
+    sim = build_simulation(case, packing)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RelaxationWarning)
+        result = relax_slope(sim, RelaxationCriterion.from_case(case), method="creep",
+                             pre_settle_s=0.3, ramp_s=0.2, cement_lines=[])
+    assert result.reached and result.cemented_at_mu_s == {}
+    assert result.bonds_final_by_kind["line:floor"] == 0
+    assert result.bonds_final_by_kind["disk_disk"] > 0
+    assert sim.table.get("floor", "upper").sigma_a == 2.0e4      # the line keeps its σ_a
 
 
 def test_create_bonds_keeps_the_warm_start(case_and_packing):
