@@ -81,6 +81,14 @@ water level from which it stays at the limit (≥ 0.99, `mobilised_from_water_le
 least-squares slope dT_SR/dN'_SR over μ_SR from there on
 (`ratio_slope_dT_dN_over_mu_mobilised`, ≈ 1).
 
+**Energy balance** (`energy_balance`, SPEC §6 gate): every step, KE⁺ − KE⁻ = W_loads +
+W_contacts exactly (`slidesim.step.energy`; θ = 1/2, so gravity's work is Σ m g · Δx).
+Summed over the run: `gravity_work_j` (the potential energy released), `other_loads_work_j`
+(buoyancy, seismic), `dissipated_j` = −Σ W_contacts, `created_j` = Σ of the positive step
+values of W_contacts (energy the solver put in: overlap push-out, unconverged sweeps) and
+`created_fraction` = created / gravity work, kinetic energy at the start, end and peak, and
+`closure_relative` = |ΔKE − ΣW| / gravity work.
+
 **Runout**: see `slidesim.analysis.runout` (front = 99 % quantile of the leading edges x + r;
 centre of mass travel along x).
 """
@@ -113,6 +121,9 @@ SUMMARY_KEYS: tuple[tuple[str, str, str], ...] = (
     ("final_line_resultants", "N", "per line: normal_effective, tangential, pore_pressure at the "
      "end (averaged over the last 10 steps)"),
     ("static_phase", "N", "static-phase force balance (definition above)"),
+    ("energy_balance", "J", "energy budget of the run: work of gravity and of the other loads "
+     "(buoyancy, seismic), energy dissipated and created by the contacts, kinetic energy, and "
+     "the closure error (definition above)"),
     ("case", "", "path of the case file"),
     ("cache_key", "", "cache key of the relaxed scene"),
     ("preparation_report", "", "the preparation's report (deposition, relaxation)"),
@@ -194,7 +205,7 @@ class Recorder:
 
     STEP_KEYS = ("time", "water_level", "kinetic_energy", "max_velocity", "mean_velocity",
                  "sweeps", "residual", "converged", "max_overlap", "n_contacts", "n_bonds",
-                 "n_submerged", "n_weakened")
+                 "n_submerged", "n_weakened", "work_gravity", "work_loads", "work_contacts")
 
     def __init__(self, n_disks: int, line_names: list[str]):
         self.n0 = n_disks
@@ -253,6 +264,9 @@ class Recorder:
         row["n_bonds"].append(stats.n_bonds)
         row["n_submerged"].append(int(np.count_nonzero(submerged)))
         row["n_weakened"].append(int(np.count_nonzero(weakened)))
+        row["work_gravity"].append(float(sim.load_work.get("Gravity", 0.0)))
+        row["work_loads"].append(stats.load_work)
+        row["work_contacts"].append(stats.contact_work)
         for name in self.line_names:
             res = sim.line_resultant(name)
             pore = scene.pore_pressure(sim, name) if scene.pore_pressure is not None else 0.0
@@ -708,7 +722,37 @@ def build_summary(scene: RunScene, data: dict[str, np.ndarray], status: str, wal
         "limit_equilibrium_error": scene.preparation.get("le_error"),
         "static_phase": (static_phase_check(data, scene.lines, mu_sr, phases, sim.dt)
                          if scene.water is not None else None),
+        "energy_balance": energy_balance(data),
     })
+
+
+def energy_balance(data: dict[str, np.ndarray]) -> dict[str, float] | None:
+    """The run's energy budget from the per-step ledger (:func:`slidesim.step.energy`).
+
+    KE_end − KE_start = W_gravity + W_other loads + W_contacts, step by step exactly (θ = 1/2:
+    W_gravity = Σ m g · Δx). dissipated_j = −Σ W_contacts (friction, inelastic collisions,
+    broken bonds); created_j = Σ of the steps' positive W_contacts, energy the solver put in
+    (push out of overlaps, unconverged sweeps), as a fraction of W_gravity in created_fraction;
+    closure_relative = |ΔKE − ΣW| / W_gravity (rounding, and the kinetic energy of disks
+    removed between steps by erosion). KE_start: the kinetic energy before the first recorded
+    step, KE₁ − W₁.
+    """
+    if not len(data["series/time"]):
+        return None
+    wg = float(np.sum(data["series/work_gravity"]))
+    wl = float(np.sum(data["series/work_loads"]))
+    wc = np.asarray(data["series/work_contacts"], float)
+    ke = np.asarray(data["series/kinetic_energy"], float)
+    ke_start = max(0.0, float(ke[0] - data["series/work_loads"][0] - wc[0]))
+    ke_end = float(ke[-1])
+    scale = abs(wg) if wg != 0 else max(abs(wl), 1.0)
+    created = float(wc[wc > 0].sum())
+    return {"gravity_work_j": wg, "other_loads_work_j": wl - wg,
+            "dissipated_j": -float(wc.sum()), "created_j": created,
+            "created_fraction": created / scale,
+            "kinetic_energy_start_j": ke_start, "kinetic_energy_end_j": ke_end,
+            "kinetic_energy_peak_j": float(np.max(data["series/kinetic_energy"])),
+            "closure_relative": abs(ke_end - ke_start - wl - float(wc.sum())) / scale}
 
 
 def _write_outputs(scene: RunScene, recorder: Recorder, out: Path, status: str, wall: float,

@@ -73,7 +73,10 @@ class StepStats:
     sweeps: Gauss–Seidel sweeps; residual: final convergence measure; converged: bool;
     max_overlap: m, largest overlap at the end of the step; n_contacts: pairs in the contact
     list; n_active: contacts carrying a nonzero normal impulse; n_bonds: intact bonds;
-    n_broken: bonds broken during the step; kinetic_energy: J; max_velocity: m/s.
+    n_broken: bonds broken during the step; kinetic_energy: J; max_velocity: m/s;
+    load_work: J, work of every load on the disks over the step; contact_work: J, work of the
+    contact impulses on the disks (≤ 0: dissipated; > 0: created, see
+    :func:`slidesim.step.energy`); KE⁺ − KE⁻ = load_work + contact_work.
     """
 
     t: float
@@ -87,6 +90,8 @@ class StepStats:
     n_broken: int
     kinetic_energy: float
     max_velocity: float
+    load_work: float = 0.0
+    contact_work: float = 0.0
 
 
 @dataclass
@@ -175,6 +180,8 @@ class Simulation:
         self.nonconverged_steps = 0
         self.history = _History()
         self.stats: StepStats | None = None
+        self.load_work: dict[str, float] = {}   # J, work of each load over the last step
+        self._load_parts: list = []
         self.segment_force = np.zeros((0, 2))
         self.detector = Detector()
         self.contact_updates = 0  # Σ sweeps × active contacts, for throughput figures

@@ -1,6 +1,6 @@
 """One NSCD time step as a readable list of named phases (SPEC §2).
 
-    drive_lines → detect_contacts → free_velocity → solve_contacts → integrate
+    drive_lines → detect_contacts → free_velocity → solve_contacts → energy → integrate
     → break_bonds → record
 
 Each phase is a small function of the :class:`~slidesim.simulation.Simulation`; the numba
@@ -34,11 +34,13 @@ def step(sim):
     line_v_minus = drive_lines(sim)
     detect_contacts(sim)
     v_free, omega_free, line_v_free = free_velocity(sim)
+    free = (v_free.copy(), omega_free.copy())      # the solver updates v_free in place
     v_plus, omega_plus, line_v_plus, sweeps, residual, converged = solve_contacts(
         sim, v_free, omega_free, line_v_free, line_v_minus)
+    work = energy(sim, *free, v_plus, omega_plus)
     integrate(sim, v_plus, omega_plus, line_v_minus, line_v_plus)
     n_broken = break_bonds(sim)
-    return record(sim, sweeps, residual, converged, n_broken)
+    return record(sim, sweeps, residual, converged, n_broken, work)
 
 
 # ---------------------------------------------------------------------------------- phases
@@ -131,8 +133,14 @@ def free_velocity(sim):
     disks = sim.disks
     force = np.zeros((disks.n, 2))
     torque = np.zeros(disks.n)
+    parts = []
     for load in sim.loads:
-        load.apply(sim, sim.t, force, torque)
+        f, tq = np.zeros((disks.n, 2)), np.zeros(disks.n)
+        load.apply(sim, sim.t, f, tq)
+        force += f
+        torque += tq
+        parts.append((load_name(load), f, tq))
+    sim._load_parts = parts
     v_free = disks.v + sim.dt * force / disks.mass[:, None]
     omega_free = disks.omega + sim.dt * torque / disks.inertia
     line_v_free = sim.lines.v + sim.dt * sim.lines.force * sim.lines.inv_mass
@@ -168,6 +176,37 @@ def solve_contacts(sim, v_free, omega_free, line_v_free, line_v_minus):
             f"{sweeps} sweeps (tolerance {settings.tolerance}); raise solver.max_sweeps, "
             "loosen solver.tolerance or reduce dt")
     return bodies.v, bodies.omega, bodies.line_v, sweeps, residual, converged
+
+
+def load_name(load) -> str:
+    """A load's name in the energy ledger: its ``name`` attribute, else its class name."""
+    return str(getattr(load, "name", type(load).__name__))
+
+
+def energy(sim, v_free, omega_free, v_plus, omega_plus) -> tuple[float, float]:
+    """Work done on the disks over the step (J): by each load and by the contacts.
+
+    M (v⁺ − v⁻) = Δt F_ext + H P (SPEC §2), multiplied by the mid-step velocity
+    v̄ = (v⁻ + v⁺)/2, gives KE⁺ − KE⁻ = W_loads + W_contacts exactly, with
+    W_load = Δt F_load · v̄ (+ torques) and W_contacts = (v⁺ − v_free)ᵀ M v̄. For θ = 1/2 the
+    positions move by Δt v̄, so W_gravity is exactly m g · Δx. Rigid, inelastic contacts with
+    Coulomb and rolling friction can only dissipate (W_contacts ≤ 0); a positive value is
+    energy created by the solver (the θ-scheme's push out of an overlap, an unconverged
+    Gauss–Seidel) or brought in by moving lines. Sets ``sim.load_work`` {name: J} of the step;
+    returns (Σ W_loads, W_contacts).
+    """
+    disks = sim.disks
+    vbar = 0.5 * (disks.v + v_plus)
+    wbar = 0.5 * (disks.omega + omega_plus)
+    dt = sim.dt
+    load_work = {}
+    for name, f, tq in sim._load_parts:
+        load_work[name] = load_work.get(name, 0.0) + dt * (float(np.einsum("ij,ij->", f, vbar))
+                                                           + float(tq @ wbar))
+    sim.load_work = load_work
+    contact = (float(np.einsum("i,ij,ij->", disks.mass, v_plus - v_free, vbar))
+               + float(np.einsum("i,i,i->", disks.inertia, omega_plus - omega_free, wbar)))
+    return sum(load_work.values()), contact
 
 
 def integrate(sim, v_plus, omega_plus, line_v_minus, line_v_plus) -> None:
@@ -223,7 +262,7 @@ def break_bonds(sim) -> int:
     return n_broken
 
 
-def record(sim, sweeps, residual, converged, n_broken):
+def record(sim, sweeps, residual, converged, n_broken, work=(0.0, 0.0)):
     """Step statistics; divergence (NaN, runaway speed, too large a step) is raised here."""
     from slidesim.simulation import StepStats
 
@@ -258,7 +297,7 @@ def record(sim, sweeps, residual, converged, n_broken):
                       converged=bool(converged), max_overlap=max_overlap, n_contacts=c.n,
                       n_active=int(np.count_nonzero(c.impulse[:, 0])), n_bonds=sim.bonds.n,
                       n_broken=n_broken, kinetic_energy=disks.kinetic_energy(),
-                      max_velocity=max_velocity)
+                      max_velocity=max_velocity, load_work=work[0], contact_work=work[1])
     sim.stats = stats
     sim.history.rows.append(stats)
     return stats

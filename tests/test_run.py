@@ -130,6 +130,15 @@ def test_duration_stop_and_summary_keys(tmp_path):
     assert (tmp_path / "vtk" / "result.pvd").is_file()
     assert set(s["final_line_resultants"]) == {"SR", "BF", "SS", "HS"}
     assert result.result_path == tmp_path / "result.h5"
+    # energy: the ledger closes to rounding, gravity's work is m g · Δy of the disks
+    e = s["energy_balance"]
+    assert e["closure_relative"] < 1e-9
+    assert e["dissipated_j"] >= 0 and 0 <= e["created_fraction"] < 0.05
+    res = read_result(tmp_path / "result.h5")
+    first, last = res["frames/position"][0], res["frames/position"][-1]
+    assert res["frames/time"][0] == 0
+    np.testing.assert_allclose(e["gravity_work_j"], float(np.sum(
+        res["disks/mass"] * 9.81 * (first[:, 1] - last[:, 1]))), rtol=1e-6)
 
 
 def test_divergence_writes_partial_outputs_and_raises(tmp_path):

@@ -96,6 +96,13 @@ FIELDS: tuple[OutputField, ...] = (
     OutputField("series/n_bonds", "1", "(s,)", "Intact bonds."),
     OutputField("series/n_submerged", "1", "(s,)", "Disks carrying buoyancy."),
     OutputField("series/n_weakened", "1", "(s,)", "Disks for which a line has weakened."),
+    OutputField("series/work_gravity", "J", "(s,)", "Work of gravity on the disks over the step, "
+                "m g · Δx (energy ledger, slidesim.step.energy)."),
+    OutputField("series/work_loads", "J", "(s,)", "Work of every load (gravity, buoyancy, "
+                "seismic) on the disks over the step."),
+    OutputField("series/work_contacts", "J", "(s,)", "Work of the contact impulses on the disks "
+                "over the step: < 0 dissipated, > 0 created by the solver; ΔKE = work_loads + "
+                "work_contacts."),
     OutputField("series/lines/{line}/normal_effective", "N", "(s,)", "Effective normal "
                 "resultant N' of the contact forces on the line (compression > 0)."),
     OutputField("series/lines/{line}/tangential", "N", "(s,)", "Tangential resultant T along the "
