@@ -20,6 +20,7 @@ import time
 import warnings
 from dataclasses import asdict, dataclass, field
 
+import numba as nb
 import numpy as np
 
 from slidesim.labtests.mohr_coulomb import Envelope, _finite, envelope_line, fit_envelope
@@ -29,9 +30,36 @@ I_WARN = 1e-2
 
 
 class MembranePressure:
-    """Horizontal forces on the membrane disks: each gets p × its share of the height, the
-    shares being the half-distances to its neighbours in the membrane (the end disks reach the
-    bottom wall and the top wall), recomputed every step from the current positions."""
+    """The thesis' column membrane (3.2.3): horizontal forces on the membrane disks (those
+    that touched a lateral wall after the relaxation), each p × its share of the height, the
+    shares being the half-distances to its neighbours in the membrane (the end disks reach
+    the bottom wall and the top wall), recomputed every step from the current positions, so
+    the force per unit height is exactly p.
+
+    A membrane disk is active while it still belongs to the membrane (docs/labtests.md,
+    "Membranes"); it gets no force once it has left it, i.e. when any of
+
+    - **isolated**: it has no contact candidate at all (no body within the alert distance):
+      a free disk under p × share would accelerate without bound;
+    - **covered**: the horizontal line through its centre, coming from outside the sample on
+      its side, meets a sample grain (not a membrane disk) first — it is no longer on the
+      sample's outer surface (it slipped into the packing, or grains were squeezed out in
+      front of it; a membrane disk folded in front of another, a fold of the membrane, does
+      not count);
+    - **behind its neighbours**: its outer edge is further in than the inner edges of both its
+      neighbours in the membrane (ordered by height) — it has tunnelled into the sample.
+
+    The tests are recomputed every step from the current state (a disk that comes back to the
+    surface is active again). The shares are still computed over all membrane disks, and an
+    inactive disk's share is dropped, not handed to its neighbours: handing it on gave the
+    neighbours several times their share and pushed them into the sample in turn (a cascade
+    that took the whole left membrane apart at μ_s = 0). While every membrane disk is active
+    the forces are those of the plain column membrane, bit for bit. ``dropped_max`` is the
+    largest number of inactive membrane disks in one step, ``dropped_steps`` the number of
+    steps with any (the force per unit height is then below p by the dropped shares).
+
+    At μ_s → 0 the column is not a sound membrane even so: frictionless grains flow out
+    between its disks and its disks into the sample; use :class:`EnvelopePressure`."""
 
     def __init__(self, left: np.ndarray, right: np.ndarray, pressure, bottom: float,
                  top_of):
@@ -39,6 +67,11 @@ class MembranePressure:
         self.pressure = pressure if callable(pressure) else (lambda t, p=float(pressure): p)
         self.bottom = float(bottom)
         self.top_of = top_of  # sim -> current y of the top wall
+        self.active_left = np.ones(len(self.left), bool)
+        self.active_right = np.ones(len(self.right), bool)
+        self.dropped_max = 0
+        self.dropped_steps = 0
+        self.dropped_now = 0
 
     def shares(self, y: np.ndarray, top: float) -> np.ndarray:
         order = np.argsort(y)
@@ -48,10 +81,178 @@ class MembranePressure:
         share[order] = np.diff(mid)
         return share
 
+    @staticmethod
+    def _active(x: np.ndarray, r: np.ndarray, idx: np.ndarray, sign: float,
+                touching: np.ndarray, grain: np.ndarray) -> np.ndarray:
+        """Which of the membrane disks ``idx`` still belong to the membrane (class doc);
+        sign +1: left membrane (outside is −x), −1: right membrane (outside is +x)."""
+        # work in a frame where outside is −x for both sides
+        u = sign * x[:, 0]
+        y = x[:, 1]
+        active = touching[idx].copy()
+        outer = u[idx] - r[idx]  # the outer edge of each membrane disk
+        # covered: only a sample grain (``grain``: not a membrane disk) whose outer edge is
+        # further out than the deepest membrane outer edge can block
+        cand = np.flatnonzero(grain & (u - r < outer.max()))
+        if len(cand):
+            dy = y[idx][:, None] - y[cand][None, :]
+            inside = np.abs(dy) < r[cand][None, :]
+            hit = u[cand][None, :] - np.sqrt(np.maximum(r[cand][None, :] ** 2 - dy ** 2, 0.0))
+            covered = np.any(inside & (hit < outer[:, None]), axis=1)
+            active &= ~covered
+        # behind its neighbours (by height, among the membrane disks)
+        if len(idx) >= 3:
+            order = np.argsort(y[idx])
+            inner = (u[idx] + r[idx])[order]
+            deepest_neighbour = np.maximum(np.concatenate([[-np.inf], inner[:-1]]),
+                                           np.concatenate([inner[1:], [-np.inf]]))
+            behind = np.empty(len(idx), bool)
+            behind[order] = outer[order] > deepest_neighbour
+            active &= ~behind
+        return active
+
+    def update(self, sim) -> None:
+        """Recompute which membrane disks are active (every step, before the forces)."""
+        from slidesim.state import DISK_DISK
+
+        n = sim.disks.n
+        touching = np.zeros(n, bool)
+        c = sim.contacts
+        if c.n:
+            touching[c.i] = True
+            touching[c.j[c.kind == DISK_DISK]] = True
+        x, r = sim.disks.x, sim.disks.r
+        grain = np.ones(n, bool)
+        grain[self.left] = False
+        grain[self.right] = False
+        self.active_left = self._active(x, r, self.left, 1.0, touching, grain)
+        self.active_right = self._active(x, r, self.right, -1.0, touching, grain)
+        self.dropped_now = int((~self.active_left).sum() + (~self.active_right).sum())
+        if self.dropped_now:
+            self.dropped_steps += 1
+            self.dropped_max = max(self.dropped_max, self.dropped_now)
+
+    def members(self, sim=None):
+        """(left, right) indices of the active membrane disks."""
+        return self.left[self.active_left], self.right[self.active_right]
+
     def apply(self, sim, t, force, torque):
+        self.update(sim)
         top = self.top_of(sim)
-        for idx, sign in ((self.left, 1.0), (self.right, -1.0)):
-            force[idx, 0] += sign * self.pressure(t) * self.shares(sim.disks.x[idx, 1], top)
+        for idx, active, sign in ((self.left, self.active_left, 1.0),
+                                  (self.right, self.active_right, -1.0)):
+            share = self.shares(sim.disks.x[idx, 1], top)
+            force[idx[active], 0] += sign * self.pressure(t) * share[active]
+
+
+@nb.njit(cache=True)
+def _first_hits(x, r, y0, y1, spacing, sign, touching, probe):
+    """A probe disk of radius ``probe`` slid horizontally at heights y0 + (k + ½) spacing,
+    k = 0 … m − 1, from outside the sample (from −x for sign = +1, from +x for sign = −1):
+    for each height the first disk with ``touching`` true it meets (−1: none) and the probe
+    centre's position there, as sign·x (probe = 0: plain rays)."""
+    m = max(int(math.ceil((y1 - y0) / spacing)), 1)
+    best = np.full(m, np.inf)
+    who = np.full(m, -1, np.int64)
+    for i in range(x.shape[0]):
+        if not touching[i]:
+            continue
+        u = sign * x[i, 0]
+        reach = r[i] + probe
+        lo = max(int(math.ceil((x[i, 1] - reach - y0) / spacing - 0.5)), 0)
+        hi = min(int(math.floor((x[i, 1] + reach - y0) / spacing - 0.5)), m - 1)
+        for k in range(lo, hi + 1):
+            dy = y0 + (k + 0.5) * spacing - x[i, 1]
+            h = reach * reach - dy * dy
+            if h < 0.0:
+                continue
+            hit = u - math.sqrt(h)
+            if hit < best[k]:
+                best[k] = hit
+                who[k] = i
+    return best, who
+
+
+@nb.njit(cache=True)
+def _envelope_forces(x, r, y0, spacing, who, probe, sign, out):
+    """Add to ``out`` (n, 2) the force per unit pressure of one side: −∂A/∂x_i, A the area
+    enclosed by the probe-centre curve (each height cell owned by the disk hit first there,
+    ``who``): horizontal part ``spacing`` per cell, inwards; vertical part the exact integral
+    over the cell of ∂hit/∂y_i, i.e. w(y_top) − w(y_bottom) with w the half-chord
+    √((r + probe)² − (y − y_i)²) (a cell-centre value would blow up at grazing rays)."""
+    for k in range(who.shape[0]):
+        i = who[k]
+        if i < 0:
+            continue
+        reach2 = (r[i] + probe) ** 2
+        lo = y0 + k * spacing - x[i, 1]
+        hi = lo + spacing
+        w_lo = math.sqrt(max(reach2 - lo * lo, 0.0))
+        w_hi = math.sqrt(max(reach2 - hi * hi, 0.0))
+        out[i, 0] += sign * spacing
+        out[i, 1] += w_hi - w_lo
+
+
+class EnvelopePressure:
+    """The confining pressure on the sample's current outer surface ("envelope membrane"):
+    horizontal rays every ``spacing`` (default ¼ of the smallest radius) between the bottom
+    and the top wall come from each side; the first disk a ray meets takes p × spacing of
+    horizontal force, inwards. Each disk thus gets p × its exposed height on that side —
+    the horizontal resultant of a uniform pressure on a flexible, frictionless membrane
+    wrapped around the sample (the vertical components are left out, as in the column
+    membrane) — and the force per unit height is exactly p wherever the rays meet the
+    sample. Only disks in contact are loaded (a contact candidate with a gap below
+    ``contact_gap``, default 0.1 × the smallest radius): the rays pass through a disk in
+    flight (a grain that has left the sample, or one crossing a void that opened in it),
+    which would otherwise be accelerated without bound, as in the column membrane. The
+    loaded disks are recomputed every step: a grain pushed out of the surface is pushed
+    back while it touches the sample, a disk that sinks into the packing (covered by others)
+    is no longer loaded, and no disk carries more than p × its diameter.
+    ``width`` is the mean over the rays of the distance between the two sides."""
+
+    def __init__(self, pressure, bottom: float, top_of, spacing: float, contact_gap: float,
+                 probe: float = 0.0):
+        self.pressure = pressure if callable(pressure) else (lambda t, p=float(pressure): p)
+        self.bottom = float(bottom)
+        self.top_of = top_of
+        self.spacing = float(spacing)
+        self.contact_gap = float(contact_gap)
+        self.probe = float(probe)
+
+    def touching(self, sim) -> np.ndarray:
+        from slidesim.state import DISK_DISK
+
+        touching = np.zeros(sim.disks.n, bool)
+        c = sim.contacts
+        if c.n:
+            close = c.gap <= self.contact_gap
+            touching[c.i[close]] = True
+            touching[c.j[close & (c.kind == DISK_DISK)]] = True
+        return touching
+
+    def hits(self, sim):
+        top = self.top_of(sim)
+        x, r = sim.disks.x, sim.disks.r
+        touching = self.touching(sim)
+        return (_first_hits(x, r, self.bottom, top, self.spacing, 1.0, touching, self.probe),
+                _first_hits(x, r, self.bottom, top, self.spacing, -1.0, touching, self.probe))
+
+    def width(self, sim) -> float:
+        (bl, wl), (br, wr) = self.hits(sim)
+        both = (wl >= 0) & (wr >= 0)
+        return float(np.mean(-br[both] - bl[both])) - 2.0 * self.probe
+
+    def members(self, sim):
+        """(left, right) indices of the disks loaded now."""
+        (_, wl), (_, wr) = self.hits(sim)
+        return np.unique(wl[wl >= 0]), np.unique(wr[wr >= 0])
+
+    def apply(self, sim, t, force, torque):
+        unit = np.zeros((sim.disks.n, 2))
+        x, r = sim.disks.x, sim.disks.r
+        for (_, who), sign in zip(self.hits(sim), (1.0, -1.0)):
+            _envelope_forces(x, r, self.bottom, self.spacing, who, self.probe, sign, unit)
+        force += self.pressure(t) * unit
 
 
 @dataclass
@@ -64,7 +265,13 @@ class BiaxialSettings:
     many recorded points in which the peak is searched; peak_window: None (default) searches
     the whole curve, a number restricts the search to ε_q ≤ peak_window;
     dt_reference_pressure N/m: dt, confine_time and ramp_time are given at this pressure and
-    scaled by √(p_ref/p) at any other (None: used as given)."""
+    scaled by √(p_ref/p) at any other (None: used as given); membrane: "envelope" (default:
+    the pressure on the sample's current outer surface, :class:`EnvelopePressure`) or
+    "column" (the thesis': the disks that touched the lateral walls,
+    :class:`MembranePressure`; it fails at μ_s → 0, docs/labtests.md "Membranes");
+    ray_spacing: the envelope's height cells as a fraction of the smallest radius;
+    probe_radius: the envelope probe's radius as a fraction of the largest radius (the
+    membrane does not enter openings narrower than the probe)."""
 
     dt: float = 5e-3
     tolerance: float = 1e-3
@@ -80,6 +287,15 @@ class BiaxialSettings:
     dt_reference_pressure: float | None = 1e6
     max_step_travel: float = 0.01
     density: float = 2600.0
+    membrane: str = "envelope"
+    ray_spacing: float = 0.25
+    probe_radius: float = 1.0
+
+    def __post_init__(self):
+        if self.membrane not in ("column", "envelope"):
+            from slidesim.errors import InputError
+
+            raise InputError(f"biaxial membrane = {self.membrane!r}: use 'column' or 'envelope'")
 
 
 @dataclass
@@ -108,6 +324,16 @@ class BiaxialResult:
     n_steps: int
     nonconverged_steps: int
     wall_time_s: float
+    dt: float = float("nan")
+    retries: int = 0
+    membrane: str = "column"
+    membrane_disks: int = 0
+    membrane_dropped_max: int = 0
+    membrane_dropped_end: int = 0
+    membrane_dropped_steps: int = 0
+    sweeps_mean: float = float("nan")
+    sweeps_at_cap: int = 0
+    residual_median: float = float("nan")
     positions: np.ndarray = field(repr=False, default=None)
     radii: np.ndarray = field(repr=False, default=None)
 
@@ -128,7 +354,8 @@ def _top_y(sim) -> float:
 
 def build(sample: Sample, pressure: float, mu_s: float, mu_r: float, sigma_a: float,
           settings: BiaxialSettings):
-    """The Simulation of a biaxial test on ``sample``: membranes, walls, bonds, confinement."""
+    """The Simulation of a biaxial test on ``sample``: membranes, walls, bonds, confinement.
+    Returns (sim, membrane, n_bonds)."""
     from slidesim.simulation import Simulation, SolverSettings
 
     x0, x1, y0, y1 = sample.box
@@ -155,11 +382,16 @@ def build(sample: Sample, pressure: float, mu_s: float, mu_r: float, sigma_a: fl
     def confining(t):
         return pressure * min(t / ramp, 1.0) if ramp > 0 else pressure
 
-    sim.add_load(MembranePressure(left, right, confining, y0, _top_y))
+    if settings.membrane == "envelope":
+        membrane = EnvelopePressure(confining, y0, _top_y, settings.ray_spacing * float(r.min()),
+                                    0.1 * float(r.min()), settings.probe_radius * float(r.max()))
+    else:
+        membrane = MembranePressure(left, right, confining, y0, _top_y)
+    sim.add_load(membrane)
     mass = float(np.sum(sim.disks.mass)) / 20.0
     sim.drive_line("top", velocity=(0.0, 0.0), force=lambda t: (0.0, -confining(t) * width),
                    mass=mass, free_axes=(False, True))
-    return sim, left, right, n_bonds
+    return sim, membrane, n_bonds
 
 
 def run_biaxial(sample: Sample, pressure: float, mu_s: float, mu_r: float, sigma_a: float,
@@ -175,11 +407,15 @@ def run_biaxial(sample: Sample, pressure: float, mu_s: float, mu_r: float, sigma
         k = math.sqrt(s.dt_reference_pressure / pressure)
         s = replace(s, dt=s.dt * k, confine_time=s.confine_time * k, ramp_time=s.ramp_time * k)
     start = time.perf_counter()
-    sim, left, right, n_bonds = build(sample, pressure, mu_s, mu_r, sigma_a, s)
+    sim, membrane, n_bonds = build(sample, pressure, mu_s, mu_r, sigma_a, s)
     y0 = sample.box[2]
     d_mean = float(np.mean(2 * sample.r))
 
     def width(sim):
+        if isinstance(membrane, EnvelopePressure):
+            return membrane.width(sim)
+        # over the disks that still form the membranes (all of them unless one has left)
+        left, right = membrane.members()
         xs = sim.disks.x[:, 0]
         return float(np.mean(xs[right] + sim.disks.r[right]) - np.mean(xs[left] - sim.disks.r[left]))
 
@@ -230,6 +466,7 @@ def run_biaxial(sample: Sample, pressure: float, mu_s: float, mu_r: float, sigma
         psi = math.degrees(math.asin(float(np.clip(-slope, -1, 1))))
     else:
         psi = float("nan")
+    hist = sim.history_arrays()
     gamma_dot = v_max / (10.0 * d_mean * math.sin(math.radians(60)))
     inertial = gamma_dot * d_mean / math.sqrt(pressure / s.density)
     if inertial > I_WARN:
@@ -242,7 +479,14 @@ def run_biaxial(sample: Sample, pressure: float, mu_s: float, mu_r: float, sigma
         inertial_number=float(inertial), v_max=float(v_max), n_bonds=int(n_bonds),
         n_bonds_end=int(sim.bonds.n), n_disks=int(sim.disks.n), n_steps=int(sim.n_steps),
         nonconverged_steps=int(sim.nonconverged_steps),
-        wall_time_s=time.perf_counter() - start, positions=sim.disks.x.copy(),
+        wall_time_s=time.perf_counter() - start, dt=float(s.dt),
+        membrane=s.membrane, membrane_disks=int(sum(len(m) for m in membrane.members(sim))),
+        membrane_dropped_max=int(getattr(membrane, "dropped_max", 0)),
+        membrane_dropped_end=int(getattr(membrane, "dropped_now", 0)),
+        membrane_dropped_steps=int(getattr(membrane, "dropped_steps", 0)),
+        sweeps_mean=float(np.mean(hist["sweeps"])),
+        sweeps_at_cap=int(np.sum(hist["sweeps"] >= s.max_sweeps)),
+        residual_median=float(np.median(hist["residual"])), positions=sim.disks.x.copy(),
         radii=sim.disks.r.copy())
 
 
@@ -272,7 +516,19 @@ class BiaxialSeries:
                        "dilatancy_deg": r.dilatancy_deg, "inertial_number": r.inertial_number,
                        "v_max_mps": r.v_max, "n_bonds": r.n_bonds, "n_bonds_end": r.n_bonds_end,
                        "n_steps": r.n_steps, "nonconverged_steps": r.nonconverged_steps,
+                       "dt_s": r.dt, "retries": r.retries, "membrane": r.membrane,
+                       "membrane_disks": r.membrane_disks,
+                       "membrane_dropped_max": r.membrane_dropped_max,
+                       "membrane_dropped_end": r.membrane_dropped_end,
+                       "membrane_dropped_steps": r.membrane_dropped_steps,
+                       "sweeps_mean": r.sweeps_mean, "sweeps_at_cap": r.sweeps_at_cap,
+                       "residual_median": r.residual_median,
                        "wall_time_s": r.wall_time_s} for r in tests],
+            # run_series' Δt/2 retries (a diverged test is rerun once at half the step): the
+            # retried tests ran a finer protocol than the others, so they are listed
+            "retries": int(sum(r.retries for r in tests)),
+            "retried_pressures_pa": [r.pressure for r in tests if r.retries],
+            "membrane_dropped_max": int(max(r.membrane_dropped_max for r in tests)),
             "n_disks": tests[0].n_disks,
             "sample_solid_fraction": self.sample.solid_fraction,
             "sample_coordination": self.sample.coordination,
@@ -283,7 +539,10 @@ class BiaxialSeries:
 
 def run_series(sample: Sample, pressures, mu_s: float, mu_r: float, sigma_a: float,
                settings: BiaxialSettings | None = None, progress=None) -> BiaxialSeries:
-    """Biaxial tests on the same sample at each pressure, then both envelopes."""
+    """Biaxial tests on the same sample at each pressure, then both envelopes. A test that
+    diverges (``SolverDivergedError``) is rerun once at Δt/2, with a warning; the retry is
+    recorded in the result (``retries`` = 1, ``dt``) and in the summary (``retries``,
+    ``retried_pressures_pa``). A second divergence is raised."""
     tests = []
     from dataclasses import replace
 
@@ -296,8 +555,10 @@ def run_series(sample: Sample, pressures, mu_s: float, mu_r: float, sigma_a: flo
         except SolverDivergedError as exc:  # one retry with half the time step
             warnings.warn(f"biaxial p = {p:g} N/m diverged ({exc}); retrying with dt/2",
                           RuntimeWarning, stacklevel=2)
-            tests.append(run_biaxial(sample, p, mu_s, mu_r, sigma_a,
-                                     replace(settings, dt=0.5 * settings.dt)))
+            retry = run_biaxial(sample, p, mu_s, mu_r, sigma_a,
+                                replace(settings, dt=0.5 * settings.dt))
+            retry.retries = 1
+            tests.append(retry)
         if progress is not None:
             progress(tests[-1])
     p = np.array([r.pressure for r in tests])
