@@ -189,11 +189,188 @@ def main():
 
     # ---- protocol: speed against error
     analysis["protocol"] = protocol_analysis(groups.get("low_p", []))
+    analysis["reproduction"] = reproduction_analysis(plt)
     (RESULTS / "analysis.json").write_text(json.dumps(analysis, indent=1, default=float))
+    print(json.dumps(analysis["reproduction"], indent=1,
+                     default=lambda x: round(x, 4) if isinstance(x, float) else str(x))[:12000])
     print(json.dumps({k: v for k, v in analysis.items() if k != "protocol"}, indent=1,
                      default=lambda x: round(x, 3))[:6000])
     protocol_table(analysis["protocol"])
     protocol_figure(analysis["protocol"], plt)
+
+
+def _ci(values) -> dict:
+    """mean, std, 95 % half-width (Student's t, k − 1 dof) of a list of per-seed values."""
+    v = np.asarray(values, float)
+    k = len(v)
+    sd = float(np.std(v, ddof=1)) if k > 1 else float("nan")
+    tq = float(stats.t.ppf(0.975, k - 1)) if k > 1 else float("nan")
+    return {"values": v.tolist(), "n": k, "mean": float(v.mean()) if k else float("nan"),
+            "std": sd, "ci95": tq * sd / math.sqrt(k) if k > 1 else float("nan")}
+
+
+def seeds_for(rel: float, mean: float, std: float, start: int = 2) -> int:
+    """Smallest k with t(0.975, k − 1) · std/√k ≤ rel · |mean|: the seeds a mean needs to be
+    within ``rel`` (95 %) when one seed scatters by ``std``."""
+    for k in range(start, 1000):
+        if stats.t.ppf(0.975, k - 1) * std / math.sqrt(k) <= rel * abs(mean):
+            return k
+    return 1000
+
+
+def _mobilised_deg(curve, from_eps_q=0.05) -> float:
+    """Friction angle of the mean q/p over ε_q ≥ ``from_eps_q`` of a stored curve."""
+    q = np.asarray(curve["q_over_p"])[np.asarray(curve["eps_q"]) >= from_eps_q].mean()
+    return math.degrees(math.asin(q / (q + 2.0)))
+
+
+REPRO_KEYS = (("phi_peak_deg", 1.0, "φ*_P (°)"), ("cohesion_peak_pa", 1e3, "c (kN/m)"),
+              ("phi_res_deg", 1.0, "φ*_R (°)"), ("adhesion_pa", 1e3, "A* (kN/m)"))
+
+
+def reproduction_analysis(plt) -> dict:
+    """After the membrane fix: membrane comparison, sweep cap, table 5.1 at the reproduction
+    protocol (mean ± 95 % over seeds), the seeds c needs for 10 %, A*(σ_a) and β, μ_s = 0."""
+    out: dict = {}
+    # envelope − column, paired on the same samples (default solver settings)
+    env, efail = _load("membrane")
+    col = {**{f"n400_seed{e['seed']}": e for k, e in _load("protocol_solver")[0].items()
+              if k.startswith("default_")},
+           **{f"n{e['n']}_seed{e['seed']}": e for k, e in _load("protocol_size")[0].items()
+              if k.startswith("n800_")}}
+    out["membrane"] = {"failed": list(efail)}
+    for n in (400, 800):
+        rows = [(e, col.get(f"n{n}_seed{e['seed']}")) for e in env.values() if e["n"] == n]
+        rows = [(a, b) for a, b in rows if b is not None]
+        if not rows:
+            continue
+        out["membrane"][f"n{n}"] = {
+            "seeds": [a["seed"] for a, _ in rows],
+            "cpu_s_envelope": float(np.mean([_cpu(a) for a, _ in rows])),
+            "cpu_s_column": float(np.mean([_cpu(b) for _, b in rows])),
+            **{k: {"envelope": _ci([a[k] for a, _ in rows]), "column": _ci([b[k] for _, b in rows]),
+                   "envelope_minus_column": _ci([a[k] - b[k] for a, b in rows])}
+               for k, _, _ in REPRO_KEYS}}
+    # the sweep cap at tolerance 1e-4 (and 1e-5), n = 800, seed 1
+    sw, swfail = _load("sweeps")
+    out["sweeps"] = {"failed": {k: v["failed"][:160] for k, v in swfail.items()}}
+    for name, e in sw.items():
+        out["sweeps"][name] = {
+            "tolerance": e["tolerance"], "max_sweeps": e["max_sweeps"], "cpu_s": _cpu(e),
+            "sweeps_mean": float(np.mean([t["sweeps_mean"] for t in e["tests"]])),
+            "at_cap_per_test": float(np.mean([t["sweeps_at_cap"] for t in e["tests"]])),
+            "steps_per_test": float(np.mean([t["n_steps"] for t in e["tests"]])),
+            "residual_median": float(np.median([t["residual_median"] for t in e["tests"]])),
+            **{k: e[k] for k, _, _ in REPRO_KEYS}}
+    # table 5.1 at the reproduction protocol
+    tt, ttfail = _load("table51_tight")
+    out["table51_tight"] = {"failed": {k: v["failed"][:160] for k, v in ttfail.items()}}
+    if tt:
+        es = sorted(tt.values(), key=lambda e: e["seed"])
+        row = {"seeds": [e["seed"] for e in es], "n": es[0]["n"],
+               "tolerance": es[0]["tolerance"], "max_sweeps": es[0]["max_sweeps"],
+               "membrane": es[0]["membrane"],
+               "cpu_s": _ci([_cpu(e) for e in es]),
+               "retries": int(sum(e.get("retries", 0) for e in es)),
+               "at_cap_fraction": float(np.mean([t["sweeps_at_cap"] / t["n_steps"]
+                                                  for e in es for t in e["tests"]])),
+               **{k: _ci([e[k] for e in es]) for k, _, _ in REPRO_KEYS}}
+        c = row["cohesion_peak_pa"]
+        if c["n"] > 1:
+            row["seeds_for_c_within_10pct_of_mean"] = seeds_for(0.1, c["mean"], c["std"])
+            row["seeds_for_c_within_10pct_of_88kN"] = seeds_for(0.1, 88e3, c["std"])
+            phi = row["phi_peak_deg"]
+            row["seeds_for_phi_peak_within_1deg"] = seeds_for(1.0 / max(abs(phi["mean"]), 1e-9),
+                                                              phi["mean"], phi["std"])
+        out["table51_tight"]["row"] = row
+    # A*(σ_a) at the reproduction protocol: β through the origin over the per-seed values
+    be, befail = _load("beta")
+    out["beta"] = {"failed": {k: v["failed"][:160] for k, v in befail.items()}}
+    pts = [(e["sigma_a_pa"], e["adhesion_pa"], e["seed"]) for e in list(be.values())
+           + list(tt.values())]
+    if be:
+        by_sa: dict = {}
+        for sa, a, seed in pts:
+            by_sa.setdefault(sa, []).append(a)
+        out["beta"]["by_sigma_a"] = {f"{sa:g}": _ci(v) for sa, v in sorted(by_sa.items())}
+        sa_arr = np.array([q[0] for q in pts])
+        a_arr = np.array([q[1] for q in pts])
+        beta = float(np.sum(sa_arr * a_arr) / np.sum(sa_arr**2))
+        resid = a_arr - beta * sa_arr
+        dof = len(a_arr) - 1
+        se = float(np.sqrt(np.sum(resid**2) / dof / np.sum(sa_arr**2))) if dof > 0 else float("nan")
+        lin = stats.linregress(sa_arr, a_arr) if len(set(sa_arr)) > 1 else None
+        out["beta"].update({
+            "beta": beta, "beta_se": se,
+            "beta_ci95": float(stats.t.ppf(0.975, dof) * se) if dof > 0 else float("nan"),
+            "n_series": int(len(a_arr)),
+            "free_fit": None if lin is None else {"slope": float(lin.slope),
+                                                  "intercept_pa": float(lin.intercept),
+                                                  "r_squared": float(lin.rvalue**2)},
+            "phi_peak_by_sigma_a": {f"{sa:g}": _ci([e["phi_peak_deg"] for e in
+                                                   list(be.values()) + list(tt.values())
+                                                   if e["sigma_a_pa"] == sa])
+                                    for sa in sorted(by_sa)}})
+    # μ_s = 0 with the envelope membrane
+    mz, mzfail = _load("mu_s_envelope")
+    out["mu_s_envelope"] = {"failed": {k: v["failed"][:160] for k, v in mzfail.items()}}
+    for mu_r in (0.0, 0.1):
+        for ms in (0.0, 0.3):
+            es = [e for e in mz.values() if e["mu_r"] == mu_r and e["mu_s"] == ms]
+            if es:
+                out["mu_s_envelope"][f"mur{mu_r:g}_mus{ms:g}"] = {
+                    "seeds": [e["seed"] for e in es],
+                    "retries": int(sum(e.get("retries", 0) for e in es)),
+                    "phi_res_deg": _ci([e["phi_res_deg"] for e in es]),
+                    "phi_peak_deg": _ci([e["phi_peak_deg"] for e in es]),
+                    # q/p oscillates strongly at μ_s = 0: the mean over ε_q ≥ 0.05 of the test
+                    # at the first pressure, sin φ = q/(q + 2p), is the steadier measure
+                    "phi_mobilised_deg": _ci([_mobilised_deg(e["curves"][0]) for e in es])}
+    # figure: table 5.1 per seed at the reproduction protocol against the targets
+    if tt:
+        row = out["table51_tight"]["row"]
+        fig, axes = plt.subplots(1, 3, figsize=(11, 3.6))
+        targets = {"phi_peak_deg": (38.5, 3.0), "cohesion_peak_pa": (88e3, 0.3 * 88e3),
+                   "phi_res_deg": (26.2, None)}
+        for ax, (k, sc, lab) in zip(axes, REPRO_KEYS[:3]):
+            d = row[k]
+            ax.plot(row["seeds"], np.array(d["values"]) / sc, "o", label="one series per seed")
+            ax.axhline(d["mean"] / sc, color="C0", lw=1)
+            ax.axhspan((d["mean"] - d["ci95"]) / sc, (d["mean"] + d["ci95"]) / sc, color="C0",
+                       alpha=0.2, label=f"mean ± 95 %: {d['mean'] / sc:.1f} ± {d['ci95'] / sc:.1f}")
+            tv, tw = targets[k]
+            ax.axhline(tv / sc, color="k", ls="--", lw=1, label=f"table 5.1: {tv / sc:g}")
+            if tw is not None:
+                ax.axhspan((tv - tw) / sc, (tv + tw) / sc, color="0.85", alpha=0.5,
+                           label="target range")
+            ax.set(xlabel="seed", ylabel=lab)
+            ax.legend(fontsize=6)
+        fig.suptitle(f"table 5.1 at n = {row['n']}, tolerance {row['tolerance']:g}, "
+                     f"{row['membrane']} membrane", fontsize=9)
+        fig.tight_layout()
+        fig.savefig(FIGURES / "table51_reproduction.png", dpi=110)
+        plt.close(fig)
+    if be:
+        fig, ax = plt.subplots(figsize=(5.5, 4))
+        for sa, a, seed in pts:
+            ax.plot(sa / 1e3, a / 1e3, "o", color="C0", ms=4)
+        bs = out["beta"]["by_sigma_a"]
+        sas = np.array([float(k) for k in bs])
+        ax.errorbar(sas / 1e3, [bs[k]["mean"] / 1e3 for k in bs],
+                    yerr=[bs[k]["ci95"] / 1e3 for k in bs], fmt="s", color="C1", capsize=3,
+                    label="mean ± 95 % over seeds")
+        xs = np.linspace(0, sas.max(), 10)
+        b = out["beta"]
+        ax.plot(xs / 1e3, b["beta"] * xs / 1e3, "r-",
+                label=f"A* = β σ_a, β = {b['beta']:.2f} ± {b['beta_ci95']:.2f}")
+        ax.plot(xs / 1e3, 1.4 * xs / 1e3, "k--", label="thesis β ≈ 1.4")
+        ax.set(xlabel="σ_a (kN/m)", ylabel="A* (kN/m)",
+               title="A*(σ_a) at the reproduction protocol")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        fig.savefig(FIGURES / "beta_reproduction.png", dpi=110)
+        plt.close(fig)
+    return out
 
 
 def _cpu(e):

@@ -16,6 +16,12 @@ Groups:
             protocol_size (n ∈ {200, 800, 1600} against n = 1600), then protocol_combined
             (n = 800 and 1600 at tolerance 1e-4); each can run as its own process (separate
             JSON files)
+  (the groups above ran the column membrane; those below the envelope membrane)
+  membrane  envelope membrane at n = 400 and 800, seeds 1–5 (compare the column's protocol_*)
+  mu_s0     μ_s = 0 (and 0.3) at μ_r ∈ {0, 0.1}, σ_a = 0, seeds 1–3, envelope membrane
+  sweeps    n = 800, tolerance 1e-4 at max_sweeps 200 / 1000 (sweeps_tight: 1e-5 at 1000)
+  table51_tight  table 5.1 at the reproduction protocol (n = 1600, tolerance 1e-4), seeds 1–6
+  beta      σ_a = 200 and 50 kN/m at the reproduction protocol, seeds 1–4
 """
 
 from __future__ import annotations
@@ -35,6 +41,13 @@ RESULTS = Path(__file__).parent / "results"
 LOW_P = [1e5, 2e5, 4e5, 8e5, 1.6e6]  # p/σ_a = 1–16 at σ_a = 100 kN/m: resolves c
 THESIS_P = [1e6, 2e6, 4e6, 8e6, 1.6e7]  # the thesis' pressures
 SEEDS = (1, 2, 3)
+# the groups of the first study (table51 … protocol_combined) ran the thesis' column membrane,
+# the default until the envelope membrane replaced it (docs/labtests.md, "Membranes"); their
+# functions keep it, so that a rerun reproduces what is stored
+COLUMN = BiaxialSettings(membrane="column")
+# the table-5.1 reproduction protocol (docs/labtests.md, "Table 5.1"): n = 1600, solver
+# tolerance 1e-4, envelope membrane; max_sweeps from the `sweeps` group
+TIGHT_N = 1600
 
 _samples: dict = {}
 
@@ -63,7 +76,7 @@ def biaxial_job(group: str, name: str, n: int, seed: int, pressures, mu_s, mu_r,
     data = _load(group)
     if name in data:
         return data[name]
-    settings = settings or BiaxialSettings()
+    settings = settings or COLUMN
     start, cpu_start = time.perf_counter(), time.process_time()
     s = sample(n, seed)
     t_sample, cpu_sample = time.perf_counter() - start, time.process_time() - cpu_start
@@ -81,6 +94,7 @@ def biaxial_job(group: str, name: str, n: int, seed: int, pressures, mu_s, mu_r,
     summary = series.summary()
     summary.update({"n": n, "seed": seed, "pressures_pa": list(pressures), "mu_s": mu_s,
                     "mu_r": mu_r, "sigma_a_pa": sigma_a, "tolerance": settings.tolerance,
+                    "max_sweeps": settings.max_sweeps, "membrane": settings.membrane,
                     "inertial_target": settings.inertial_target, "dt_s": settings.dt,
                     "series_wall_time_s": time.perf_counter() - start - t_sample,
                     # CPU time of this process: the wall time on a free core (the machine is
@@ -118,7 +132,7 @@ def mu_s():
             biaxial_job("mu_s", f"mur{mu_r:g}_mus{ms:g}", 400, 1, [1e6, 2e6, 4e6], ms, mu_r, 0.0)
     # a series that diverged even after run_series' retry at Δt/2 (a membrane disk ejected at
     # μ_s ≲ 0.05, σ_a = 0: docs/labtests.md) is rerun once at Δt/4; both entries stay stored
-    base = BiaxialSettings()
+    base = COLUMN
     for name, e in list(_load("mu_s").items()):
         if "failed" in e and "_dt" not in name:
             biaxial_job("mu_s", f"{name}_dt{base.dt / 4:g}", 400, 1, [1e6, 2e6, 4e6], e["mu_s"],
@@ -182,7 +196,7 @@ COMBINED_JOBS = [("n800_tol0.0001", 800, 1), ("n800_tol0.0001", 800, 2),
 
 
 def protocol_solver(seeds=(1, 2, 3, 4, 5)):
-    base = BiaxialSettings()
+    base = COLUMN
     for seed in seeds:
         for name in SOLVER_ORDER:
             biaxial_job("protocol_solver", f"{name}_seed{seed}", 400, seed, LOW_P, 0.3, 0.1, 1e5,
@@ -196,7 +210,7 @@ def protocol_size():
 
 
 def protocol_combined():
-    settings = replace(BiaxialSettings(), tolerance=1e-4)
+    settings = replace(COLUMN, tolerance=1e-4)
     for name, n, seed in COMBINED_JOBS:
         biaxial_job("protocol_combined", f"{name}_seed{seed}", n, seed, LOW_P, 0.3, 0.1, 1e5,
                     settings)
@@ -211,9 +225,82 @@ def protocol():
     protocol_combined()
 
 
+# ---- after the membrane fix (docs/labtests.md, "Membranes" and "Table 5.1 reproduction")
+ENVELOPE = BiaxialSettings(membrane="envelope")
+
+
+def membrane():
+    """Envelope against column membrane on the samples of the protocol study (table-5.1
+    parameters, default solver settings): n = 400 and 800, seeds 1–5; the column results are
+    protocol_solver default_seed* and protocol_size n800_seed*."""
+    for n in (400, 800):
+        for seed in (1, 2, 3, 4, 5):
+            biaxial_job("membrane", f"envelope_n{n}_seed{seed}", n, seed, LOW_P, 0.3, 0.1, 1e5,
+                        ENVELOPE)
+        _samples.clear()
+
+
+def mu_s0():
+    """μ_s = 0 (φ*₀ of eq. 3.10), which every column-membrane series failed: envelope
+    membrane, μ_r ∈ {0, 0.1}, σ_a = 0, p = 1, 2, 4 MN/m, seeds 1–3 (mu_s_envelope.json);
+    and μ_s = 0.3, μ_r = 0 / 0.1 on the same seeds, to compare with the column's mu_s.json."""
+    for seed in SEEDS:
+        for mu_r in (0.0, 0.1):
+            for ms in (0.0, 0.3):
+                tag = "" if seed == 1 else f"_seed{seed}"
+                biaxial_job("mu_s_envelope", f"mur{mu_r:g}_mus{ms:g}{tag}", 400, seed,
+                            [1e6, 2e6, 4e6], ms, mu_r, 0.0, ENVELOPE)
+        _samples.clear()
+
+
+SWEEP_CAPS = (200, 1000)
+
+
+def sweeps(variants=((1e-4, 200), (1e-4, 1000))):
+    """Is the 200-sweep cap the error at tolerance 1e-4? One n = 800 series (seed 1, envelope
+    membrane) at tolerance 1e-4 with max_sweeps 200 and 1000 (``sweeps_tight``: tolerance
+    1e-5 with 1000, a tighter reference, if affordable)."""
+    for tol, cap in variants:
+        biaxial_job("sweeps", f"n800_tol{tol:g}_sweeps{cap}_seed1", 800, 1, LOW_P, 0.3, 0.1,
+                    1e5, replace(ENVELOPE, tolerance=tol, max_sweeps=cap))
+
+
+def sweeps_tight():
+    sweeps(((1e-5, 1000),))
+
+
+def tight_settings():
+    """The reproduction protocol: tolerance 1e-4, envelope membrane, max_sweeps 200 (the
+    `sweeps` group: raising the cap changes the result by less than the seed scatter, at
+    several times the cost; docs/labtests.md)."""
+    return replace(ENVELOPE, tolerance=1e-4, max_sweeps=200)
+
+
+def table51_tight(seeds=(1, 2, 3, 4, 5, 6)):
+    """Table 5.1 at the reproduction protocol, n = 1600, as many seeds as the time allows
+    (each series is stored when done: whatever finished is usable)."""
+    for seed in seeds:
+        biaxial_job("table51_tight", f"n{TIGHT_N}_seed{seed}", TIGHT_N, seed, LOW_P, 0.3, 0.1,
+                    1e5, tight_settings())
+        _samples.clear()
+
+
+def beta(seeds=(1, 2, 3, 4), sigmas=(2e5, 5e4)):
+    """A*(σ_a) at the reproduction protocol (σ_a = 100 kN/m is table51_tight): σ_a = 200 and
+    50 kN/m at the same pressures p = 0.1–1.6 MN/m, seed by seed (both σ_a on one sample
+    before the next)."""
+    for seed in seeds:
+        for sa in sigmas:
+            biaxial_job("beta", f"sa{sa:g}_seed{seed}", TIGHT_N, seed, LOW_P, 0.3, 0.1, sa,
+                        tight_settings())
+        _samples.clear()
+
+
 GROUPS = {"table51": table51, "sigma_a": sigma_a, "mu_s": mu_s, "shear": shear,
           "protocol": protocol, "protocol_solver": protocol_solver,
-          "protocol_size": protocol_size, "protocol_combined": protocol_combined}
+          "protocol_size": protocol_size, "protocol_combined": protocol_combined,
+          "membrane": membrane, "mu_s0": mu_s0, "sweeps": sweeps, "sweeps_tight": sweeps_tight,
+          "table51_tight": table51_tight, "beta": beta}
 
 
 if __name__ == "__main__":

@@ -31,6 +31,7 @@ import time
 import warnings
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator
@@ -75,6 +76,10 @@ class Protocol(_Strict):
     max_sweeps: int = Field(200, ge=1, description="Gauss–Seidel sweeps per step at most")
     strain_max: float = Field(0.10, gt=0, le=0.5, description="stop each test at this ε1")
     inertial_target: float = Field(4e-3, gt=0, description="inertial number of the loading")
+    membrane: Literal["envelope", "column"] = Field(
+        "envelope", description="lateral membrane: 'envelope' (pressure on the sample's outer "
+        "surface, the default) or 'column' (the thesis' column of disks; fails at μ_s → 0). "
+        "Tables made before this field (e.g. the bundled table_small.json) used 'column'")
 
     @field_validator("seeds")
     @classmethod
@@ -88,7 +93,7 @@ class Protocol(_Strict):
 
         return BiaxialSettings(dt=self.dt_s, tolerance=self.tolerance,
                                max_sweeps=self.max_sweeps, strain_max=self.strain_max,
-                               inertial_target=self.inertial_target)
+                               inertial_target=self.inertial_target, membrane=self.membrane)
 
 
 def _grid(values, name, lower=0.0):

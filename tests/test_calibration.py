@@ -130,6 +130,7 @@ GOOD = {"mu_s": [0.3, 0.1], "mu_r": [0.0], "sigma_a_pa": [0.0, 1e5],
     ({"protocol": {"n_disk": 100}}, "protocol.n_disk"),
     ({"protocol": {"n_disks": 5}}, "protocol.n_disks"),
     ({"protocol": {"seeds": [1, 1]}}, "protocol.seeds"),
+    ({"protocol": {"membrane": "walls"}}, "protocol.membrane"),
     ({"pressures_pa": [1e5]}, "pressures_pa"),
     ({"pressures_pa": [1e5, -2e5]}, "pressures_pa"),
     ({"mu_s": [0.1, 0.1]}, "mu_s"),
@@ -150,6 +151,11 @@ def test_spec_points_and_keys():
     other = parse_spec({**GOOD, "protocol": {"n_disks": 100, "seeds": [2]}})
     assert point_key(spec.points()[0], spec.pressures_pa, spec.protocol) != point_key(
         other.points()[0], other.pressures_pa, other.protocol)
+    # the membrane is part of the protocol: a column-membrane point is not an envelope one
+    column = parse_spec({**GOOD, "protocol": {**GOOD.get("protocol", {}), "membrane": "column"}})
+    assert spec.protocol.membrane == "envelope" and column.protocol.settings().membrane == "column"
+    assert point_key(spec.points()[0], spec.pressures_pa, spec.protocol) != point_key(
+        column.points()[0], column.pressures_pa, column.protocol)
 
 
 def test_sweep_cli_bad_spec_exits_2(tmp_path):
