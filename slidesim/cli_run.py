@@ -30,8 +30,20 @@ def _print_summary(s: dict, out: Path) -> None:
                f"{fmt(s.get('wall_time_s'), ' s', '.0f')} "
                f"(preparation {fmt(s.get('wall_time_preparation_s'), ' s', '.0f')}"
                f"{', from cache' if s.get('prepared_from_cache') else ''})")
+    le = s.get("limit_equilibrium") or {}
     click.echo(f"  critical water height: DEM {fmt(s.get('critical_water_height_m'), ' m', '.1f')}"
-               f", limit equilibrium {fmt(s.get('critical_water_height_le_m'), ' m', '.1f')}")
+               f", limit equilibrium {fmt(s.get('critical_water_height_le_m'), ' m', '.1f')}"
+               + (f" (with the DEM's toe capacity "
+                  f"{fmt(le.get('toe_capacity_dem_n') and le['toe_capacity_dem_n'] / 1e6, ' MN', '.0f')}: "
+                  f"{fmt(le.get('critical_water_height_dem_toe_m'), ' m', '.1f')}; the model's toe "
+                  f"{fmt(le.get('toe_capacity_model_n') and le['toe_capacity_model_n'] / 1e6, ' MN', '.0f')})"
+                  if le.get("toe_capacity_dem_n") else ""))
+    eb = s.get("energy_balance") or {}
+    if eb:
+        click.echo(f"  energy: gravity released {fmt(eb.get('gravity_work_j'), ' J')}, dissipated "
+                   f"{fmt(eb.get('dissipated_j'), ' J')}, created by the solver "
+                   f"{fmt(eb.get('created_fraction') and 100 * eb['created_fraction'], ' %', '.2g')}"
+                   f" of it; closure {fmt(eb.get('closure_relative'), '', '.1e')}")
     vmax = s.get("max_velocity_mps")
     click.echo(f"  peak speed {fmt(vmax, ' m/s', '.1f')} "
                f"({fmt(None if vmax is None else 3.6 * vmax, ' km/h', '.0f')}); runout: front "

@@ -150,12 +150,18 @@ class Strengths:
     rupture: Strength
     buttress: Strength | None = None
     material: Strength | None = None
+    toe_capacity_n: float | None = None
+    """N/m: a given toe capacity (e.g. the buttress thrust a DEM run reached before failure)
+    in place of the two toe mechanisms."""
 
     @classmethod
     def from_case(cls, case, material: Strength | None | str = "auto") -> "Strengths":
-        """Peak strengths of SR and BF from the case's lines through (5.1–5.4); ``material``:
-        the slab's peak strength, or "auto": table 5.1 when every material has the table 5.1
-        contact parameters (μ_s 0.3, μ_r 0.1, σ_a 100 kN/m), else None."""
+        """Strengths of SR and BF at the start of the run from the case's lines through
+        (5.1–5.4): the peak strength of a line the preparation cements, the residual one
+        (friction only) of a line it leaves uncemented (``run.preparation.relaxation.
+        cement_lines_at_rest`` of the creep method); ``material``: the slab's peak strength,
+        or "auto": table 5.1 when every material has the table 5.1 contact parameters
+        (μ_s 0.3, μ_r 0.1, σ_a 100 kN/m), else None."""
         lines = case.resolved_lines()
         roles = case.line_roles
         sr = next((n for n, r in roles.items() if r == "rupture_surface"), None)
@@ -163,8 +169,15 @@ class Strengths:
         if sr is None:
             raise InputError("limit equilibrium: the case has no line with role rupture_surface")
 
+        relaxation = case.run.preparation.relaxation
+        cemented = (None if relaxation.method != "creep"
+                    else getattr(relaxation, "cement_lines_at_rest", None))
+
         def strength(name):
-            return Strength.from_contacts(lines[name]["mu_s"], lines[name]["sigma_a_n_m"])
+            line = lines[name]
+            if cemented is not None and name not in cemented:
+                line = line["residual"]
+            return Strength.from_contacts(line["mu_s"], line["sigma_a_n_m"])
 
         if material == "auto":
             thesis = all(math.isclose(m.mu_s, 0.3) and math.isclose(m.mu_r, 0.1)
@@ -217,7 +230,9 @@ def factor_of_safety(h_w: float, geometry: SlabGeometry, strengths: Strengths) -
     hw = min(max(h_w, 0.0), H)
 
     capacities = {}
-    if g.buttress_deg is not None and strengths.buttress is not None:
+    if strengths.toe_capacity_n is not None:
+        capacities["given"] = float(strengths.toe_capacity_n)
+    elif g.buttress_deg is not None and strengths.buttress is not None:
         beta = math.radians(g.buttress_deg)
         bf = strengths.buttress
         wedge_w = gamma * 0.5 * H * H / math.tan(beta)
@@ -230,7 +245,8 @@ def factor_of_safety(h_w: float, geometry: SlabGeometry, strengths: Strengths) -
                          + bf.tan_phi * (wedge_w * math.cos(beta - theta) - wedge_u * math.cos(beta))
                          - wedge_w * math.sin(theta - beta) - wedge_u * math.sin(beta))
             capacities["BF sliding"] = max(numerator / denominator, 0.0)
-    if strengths.material is not None and g.buttress_deg is not None:
+    if strengths.material is not None and g.buttress_deg is not None \
+            and strengths.toe_capacity_n is None:
         m = strengths.material
         kp = math.tan(math.radians(45.0 + 0.5 * m.phi_deg)) ** 2
         capacities["toe compression"] = (kp * math.cos(theta) * 0.5 * (gamma * H * H - buoy * hw * hw)
@@ -273,3 +289,49 @@ def critical_water_height(geometry: SlabGeometry, strengths: Strengths,
     root = brentq(lambda h: factor_of_safety(h, geometry, strengths).factor_of_safety - 1.0,
                   0.0, h_max, xtol=xtol)
     return CriticalHeight(float(root), f0, f1, h_max)
+
+
+def dem_comparison(geometry: SlabGeometry, strengths: Strengths, dem_solid_fraction: float,
+                   dem_toe_capacity_n: float | None,
+                   dem_packing_fraction: float | None = None) -> dict:
+    """The limit-equilibrium estimate set beside a DEM run of the same section.
+
+    Three estimates of the critical water height (m): ``critical_water_height_m`` from the case
+    alone (solid fraction ν of the geometry, the model's toe); ``..._dem_solid_fraction_m``
+    with the DEM's ν (its weight and buoyancy); ``..._dem_toe_m`` with the DEM's ν and the toe
+    capacity the DEM reached (the largest down-dip buttress thrust before failure): the
+    translational mechanism of the thesis (SR at its Coulomb limit, failure once the buttress
+    thrust reaches the toe's resistance) with the DEM's toe, which tests the SR and water
+    parts of the model apart from its toe. Also the toe capacities (N/m, dry: the model's
+    and the DEM's) and the strengths used.
+
+    The DEM slab: ``dem_solid_fraction`` = disk area over the domains' area (its weight);
+    ``dem_packing_fraction`` (optional) = the relaxed packing's own ν (disk area over the area
+    the packing occupies, :func:`slidesim.scene.relax.packing_solid_fraction`). A relaxed slab
+    does not fill its layers (quick.yaml: 0.713 of the domains, at ν = 0.818), so with both
+    the DEM slab is modelled with the packing's ν and the thickness H × 0.713 / 0.818: the
+    same weight, the DEM's buoyancy per metre of water.
+    """
+    from dataclasses import replace
+
+    nu = float(dem_packing_fraction) if dem_packing_fraction else float(dem_solid_fraction)
+    dem_geometry = replace(geometry, solid_fraction=nu,
+                           thickness=geometry.thickness * float(dem_solid_fraction) / nu)
+    out = {"solid_fraction_model": geometry.solid_fraction,
+           "solid_fraction_dem": float(dem_solid_fraction),
+           "packing_fraction_dem": nu, "thickness_dem_m": dem_geometry.thickness,
+           "rupture_phi_deg": strengths.rupture.phi_deg,
+           "rupture_cohesion_n_m2": strengths.rupture.cohesion}
+    for key, geom, strg in (("critical_water_height_m", geometry, strengths),
+                            ("critical_water_height_dem_solid_fraction_m", dem_geometry, strengths)):
+        out[key] = critical_water_height(geom, strg).height
+    dry = factor_of_safety(0.0, dem_geometry, strengths)
+    out["toe_capacity_model_n"] = dry.toe_capacity if math.isfinite(dry.toe_capacity) else None
+    out["toe_mechanism_model"] = dry.toe_mechanism
+    out["fs_dry_dem_solid_fraction"] = dry.factor_of_safety
+    out["toe_capacity_dem_n"] = dem_toe_capacity_n
+    out["critical_water_height_dem_toe_m"] = None
+    if dem_toe_capacity_n is not None:
+        given = replace(strengths, toe_capacity_n=float(dem_toe_capacity_n))
+        out["critical_water_height_dem_toe_m"] = critical_water_height(dem_geometry, given).height
+    return out

@@ -128,6 +128,9 @@ SUMMARY_KEYS: tuple[tuple[str, str, str], ...] = (
     ("cache_key", "", "cache key of the relaxed scene"),
     ("preparation_report", "", "the preparation's report (deposition, relaxation)"),
     ("limit_equilibrium_error", "", "why the limit-equilibrium estimate is missing, or null"),
+    ("limit_equilibrium", "m, N", "the limit-equilibrium estimate beside the DEM: critical "
+     "heights from the case, with the DEM's solid fraction, and with the DEM's toe capacity "
+     "(slidesim.limit_equilibrium.dem_comparison); null without a water table"),
     ("result_file", "", "path of result.h5"),
     ("figures", "", "paths of the figures"),
     ("vtk", "", "path of the .pvd file, or null"),
@@ -175,6 +178,7 @@ class RunScene:
     case_text: str = ""
     case_path: str = ""
     le_critical_height_m: float | None = None
+    le_inputs: tuple | None = None    # (SlabGeometry, Strengths, DEM solid fraction)
     hooks: list = field(default_factory=list)
     line_friction: dict[str, float] = field(default_factory=dict)
     preparation: dict[str, Any] = field(default_factory=dict)
@@ -723,7 +727,42 @@ def build_summary(scene: RunScene, data: dict[str, np.ndarray], status: str, wal
         "static_phase": (static_phase_check(data, scene.lines, mu_sr, phases, sim.dt)
                          if scene.water is not None else None),
         "energy_balance": energy_balance(data),
+        "limit_equilibrium": _le_comparison(scene, data, phases, sim.dt),
     })
+
+
+def _solid_fraction(sim, case) -> tuple[float, float]:
+    """ν of the prepared slab: disk area over the area of the section's domains, and the
+    packing's own (:func:`slidesim.scene.relax.packing_solid_fraction`)."""
+    from slidesim.scene.relax import packing_solid_fraction
+
+    area = sum(float(d.polygon.area) for d in case.cross_section.domains)
+    filled = float(np.sum(np.pi * sim.disks.r ** 2) / area) if area > 0 else float("nan")
+    return filled, packing_solid_fraction(sim.disks.x, sim.disks.r)
+
+
+def _le_comparison(scene, data, phases, dt) -> dict | None:
+    """:func:`slidesim.limit_equilibrium.dem_comparison` with the DEM's toe capacity: the
+    largest down-dip buttress thrust (smoothed over SMOOTHING_S) before failure."""
+    if scene.le_inputs is None:
+        return None
+    from slidesim.limit_equilibrium import dem_comparison
+
+    geometry, strengths, nu = scene.le_inputs
+    roles = {role: name for name, (role, _) in scene.lines.items()}
+    sr, bf = roles.get("rupture_surface"), roles.get("buttress")
+    toe = None
+    t = data["series/time"]
+    t_fail = phases.get("triggering")
+    if sr is not None and bf is not None and t_fail is not None and len(t):
+        thrust = data[f"series/lines/{bf}/force"] @ _down_dip(scene.lines[sr][1])
+        w = max(1, int(round(SMOOTHING_S / dt)))
+        before = int(np.searchsorted(t, t_fail)) + 1
+        toe = float(np.max(_moving_average(thrust[:before], w)))
+    try:
+        return dem_comparison(geometry, strengths, nu[0], toe, nu[1])
+    except Exception as exc:  # a comparison, never a reason to fail the run
+        return {"error": f"{type(exc).__name__}: {exc}"}
 
 
 def energy_balance(data: dict[str, np.ndarray]) -> dict[str, float] | None:
@@ -921,11 +960,14 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
 
     le = None
     le_error = None
+    le_inputs = None
     try:
         from slidesim.limit_equilibrium import SlabGeometry, Strengths, critical_water_height
 
         if case.triggers.water_table is not None:
-            le_result = critical_water_height(SlabGeometry.from_case(case), Strengths.from_case(case))
+            le_inputs = (SlabGeometry.from_case(case), Strengths.from_case(case),
+                         _solid_fraction(sim, case))
+            le_result = critical_water_height(*le_inputs[:2])
             le = None if le_result.height is None else float(le_result.height)
             if le is None:
                 le_error = (f"no root of FS(h_w) = 1 on [0, {le_result.h_max:g}] m: FS dry "
@@ -942,7 +984,7 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
         domain_names=list(case.domain_materials), water=water, pore_pressure=pore_pressure,
         weakened=_weakened_function(sim), hooks=[h for h in [triggers["erosion"]] if h is not None],
         case_text=case.source_text,
-        case_path=str(case.source_path or ""), le_critical_height_m=le,
+        case_path=str(case.source_path or ""), le_critical_height_m=le, le_inputs=le_inputs,
         line_friction={n: d["mu_s"] for n, d in resolved_lines.items()},
         preparation={"wall_time_s": prep_wall, "from_cache": bool(getattr(prepared, "from_cache", False)),
                      "cache_key": getattr(prepared, "cache_key", None),

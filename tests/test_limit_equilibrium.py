@@ -1,4 +1,5 @@
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,7 +11,17 @@ from slidesim.limit_equilibrium import (TABLE_5_1_MATERIAL, SlabGeometry, Streng
 
 @pytest.fixture(scope="module")
 def case():
-    return load_case("cases/jiufengershan/quick.yaml")
+    """quick.yaml with every cemented line cemented by the preparation (SR and BF at their
+    peak strengths; the bundled file leaves SR at its residual strength)."""
+    import yaml
+
+    from slidesim.case import parse_case
+
+    path = Path("cases/jiufengershan/quick.yaml")
+    data = yaml.safe_load(path.read_text())
+    data["run"]["preparation"]["relaxation"].pop("cement_lines_at_rest", None)
+    out = parse_case(data, base_dir=path.parent)
+    return out
 
 
 def test_dry_infinite_slope():
@@ -80,3 +91,36 @@ def test_no_critical_height_when_always_stable():
     g = SlabGeometry(dip_deg=10.0, length=100.0, thickness=10.0)
     crit = critical_water_height(g, Strengths(Strength(40.0, 0.0)))
     assert crit.height is None and crit.fs_max_height > 1 and "no critical" in str(crit)
+
+
+def test_dem_comparison_with_a_given_toe(case):
+    """A given toe capacity replaces the toe mechanisms: given the model's own dry toe
+    capacity, the critical height is that of a constant toe; given more, failure needs more
+    water; at the critical height SR + toe balance the driving force exactly."""
+    from dataclasses import replace
+
+    from slidesim.limit_equilibrium import dem_comparison
+
+    g, s = SlabGeometry.from_case(case), Strengths.from_case(case)
+    base = dem_comparison(g, s, g.solid_fraction, None)
+    assert base["critical_water_height_dem_toe_m"] is None
+    assert base["critical_water_height_m"] == pytest.approx(
+        base["critical_water_height_dem_solid_fraction_m"])
+    toe = base["toe_capacity_model_n"]
+    low = dem_comparison(g, s, g.solid_fraction, toe)["critical_water_height_dem_toe_m"]
+    high = dem_comparison(g, s, g.solid_fraction, 1.2 * toe)["critical_water_height_dem_toe_m"]
+    assert low is not None and high is not None and high > low
+    fs = factor_of_safety(high, g, replace(s, toe_capacity_n=1.2 * toe))
+    assert fs.toe_mechanism == "given"
+    assert fs.resisting_sr + 1.2 * toe == pytest.approx(fs.driving, rel=1e-6)
+    # with the case's toe, the constant-capacity height is bounded by the case's own estimate
+    # (the model's toe loses capacity as the water rises: buoyancy in the passive term)
+    assert low >= base["critical_water_height_m"] - 1e-6
+
+
+def test_uncemented_rupture_surface_uses_its_residual_strength():
+    uncemented = load_case("cases/jiufengershan/quick.yaml")   # SR not cemented (residual)
+    assert uncemented.run.preparation.relaxation.cement_lines_at_rest == ["BF"]
+    sr = Strengths.from_case(uncemented).rupture
+    assert sr.cohesion == 0.0 and sr.phi_deg == pytest.approx(16.7045, abs=1e-3)
+    assert Strengths.from_case(uncemented).buttress.cohesion > 0      # BF cemented: its peak

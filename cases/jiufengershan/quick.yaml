@@ -58,10 +58,11 @@ solver:
 run:
   preparation:
     deposition: {seed: 1}
-    # method creep: the cemented slab creeps onto BF (SR at its friction limit), then SR's and
-    # BF's cohesion form at rest (docs/preparation.md)
+    # method creep: the cemented slab creeps down SR onto BF (SR at its friction limit), then
+    # BF's cohesion forms at rest. SR stays at its residual strength (16.7 deg, c = 0): the creep
+    # sheared it by metres, far beyond a bond's eps_t l (docs/preparation.md)
     relaxation: {max_velocity_m_s: 0.02, kinetic_energy_ratio: 1.0e-4, max_time_s: 30.0,
-                 method: creep}
+                 method: creep, cement_lines_at_rest: [BF]}
   duration_s: 300.0            # upper bound; the table reaches 40 m at 80 s
   stop: {kinetic_energy_j: 1.0e4, max_velocity_m_s: 0.05}
   output_interval_s: 1.0
