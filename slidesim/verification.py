@@ -117,6 +117,22 @@ def case_sliding_acceleration() -> list[CaseResult]:
                     0.01, "relative", relative=True)]
 
 
+def case_sliding_dissipation() -> list[CaseResult]:
+    """Energy ledger (slidesim.step.energy): the blocked disk sliding down 30° with μ_s = 0.4
+    dissipates μ_s m g cos θ per metre slid, and gravity's work equals the KE gained plus it."""
+    mu_s, angle = 0.4, 30.0
+    sim, down, _ = incline_scene(angle, mu_s, 1e3)
+    x0 = sim.disks.x[0].copy()
+    dissipated = 0.0
+    for _ in range(1000):
+        dissipated -= sim.step().contact_work
+    a = math.radians(angle)
+    slid = float((sim.disks.x[0] - x0) @ down)
+    expected = mu_s * float(sim.disks.mass[0]) * G * math.cos(a) * slid
+    return [_result("energy: friction dissipation μ_s m g cos θ × distance slid", expected,
+                    dissipated, 0.01, "relative", relative=True)]
+
+
 def case_rolling_threshold() -> list[CaseResult]:
     """Sliding blocked (μ_s large): rolling starts at tan θ = μ_r (ℓ = r on a line)."""
     mu_r = 0.1
@@ -270,6 +286,7 @@ def case_pile_at_rest() -> list[CaseResult]:
 CASES: dict[str, Callable[[], list[CaseResult]]] = {
     "sliding_threshold": case_sliding_threshold,
     "sliding_acceleration": case_sliding_acceleration,
+    "sliding_dissipation": case_sliding_dissipation,
     "rolling_threshold": case_rolling_threshold,
     "free_rolling": case_free_rolling,
     "slip_threshold": case_slip_threshold,
