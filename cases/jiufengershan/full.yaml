@@ -47,13 +47,14 @@ lines:
 
 triggers:
   water_table:                 # parallel to the bedding (SR): F_p = V gamma_w cos(theta)
-    rise_rate_m_s: 0.2         # quasi-static: <= sqrt(g <d>)/10 = 0.43 m/s for <d> = 1.85 m
+    rise_rate_m_s: 0.4         # quasi-static: <= sqrt(g <d>)/10 = 0.43 m/s for <d> = 1.85 m
     final_height_m: 40.0       # thesis: failure at about 22.5 m
     d_c_m: 5.0
     gamma_w_n_m3: 9810
 
 solver:
-  dt_s: 5.0e-4                 # criterion 0.05 sqrt(r_min/g) = 0.0113 s for r_min = 0.5 m
+  dt_s: 2.0e-3                 # criterion 0.05 sqrt(r_min/g) = 0.0113 s for r_min = 0.5 m; the
+                               # same fraction (0.18) of it as quick.yaml's 4e-3 s
   theta: 0.5
   tolerance: 1.0e-3
   max_sweeps: 200
@@ -66,7 +67,7 @@ run:
     # BF's cohesion form at rest (docs/preparation.md; measured on quick.yaml)
     relaxation: {max_velocity_m_s: 0.01, kinetic_energy_ratio: 1.0e-4, max_time_s: 60.0,
                  method: creep}
-  duration_s: 500.0            # upper bound; the table reaches 40 m at 200 s
+  duration_s: 300.0            # upper bound; the table reaches 40 m at 100 s
   stop: {kinetic_energy_j: 1.0e4, max_velocity_m_s: 0.05}
   output_interval_s: 1.0
   seed: 1
