@@ -464,9 +464,18 @@ def protocol_analysis(default_entries: list[dict]) -> dict:
     cands = {**{f"n400 {k}": v for k, v in by.items()},
              **{f"{k} tol0.001": v for k, v in sizes.items() if k != "n400"},
              **dict(cby.items())}
+    # the envelope-membrane runs: the membrane group (default solver settings) and the
+    # reproduction protocol itself (table51_tight), the reference of the third comparison
+    env = _group_by(_load("membrane")[0], lambda n: "envelope " + n.split("_")[1])
+    tight = list(_load("table51_tight")[0].values())
+    cands.update({k: v for k, v in env.items()})
+    if tight:
+        cands["envelope n1600 tol0.0001"] = tight
     for label, ref_name, ref_entries in (("vs_reference", "n1600 tol0.001", refn),
                                          ("vs_tight_reference", "n1600_tol0.0001",
-                                          cby.get("n1600_tol0.0001", []))):
+                                          cby.get("n1600_tol0.0001", [])),
+                                         ("vs_envelope_reference",
+                                          "envelope n1600 tol0.0001 (table51_tight)", tight)):
         out[label] = {}
         if not ref_entries:
             continue
@@ -515,7 +524,7 @@ def protocol_table(pa: dict) -> None:
                   f"{k} {[round(v / (1e3 if 'pa' in k else 1), 1) for v in r[k]['values']]} "
                   f"(tol1e-3 − tol1e-4: {[round(v / (1e3 if 'pa' in k else 1), 1) for v in r[k]['tol1e-3_minus_tol1e-4']]})"
                   for k in ("phi_peak_deg", "cohesion_peak_pa")))
-    for label in ("vs_reference", "vs_tight_reference"):
+    for label in ("vs_reference", "vs_tight_reference", "vs_envelope_reference"):
         ref = pa.get(label + "_def", {})
         if "phi_peak_deg" not in ref:
             continue
