@@ -348,6 +348,9 @@ class SlopeRelaxation:
     def summary(self) -> str:
         first = "creep (slab bonds)" if self.method == "creep" else "settle"
         text = f"{first}: {self.settle.summary()}; {self.bonds_created} bonds created"
+        if self.cemented_at_mu_s:
+            held = ", ".join(f"{k} {v:.4g}" for k, v in self.cemented_at_mu_s.items())
+            text += f" (friction ramp stalled: lines cemented at μ_s {held})"
         if self.equilibrate is not None:
             text += (f"; equilibrate: {self.equilibrate.summary()}; {self.bonds_broken} bonds "
                      "broke")

@@ -184,6 +184,7 @@ def test_creep_ramp_that_stalls_cements_the_lines_at_the_hold_friction(case_and_
     assert sim.table.get("floor", "lower").mu_s == 0.5        # restored after cementing
     assert result.bonds_final_by_kind["line:floor"] > 0
     assert type(result).from_dict(result.as_dict()).cemented_at_mu_s == {"floor": held}
+    assert "ramp stalled" in result.summary()
 
 
 def test_creep_cements_only_the_listed_lines(case_and_packing):
