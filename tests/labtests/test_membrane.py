@@ -81,17 +81,20 @@ def test_frictionless_biaxial_runs_without_runaway(frictionless):
 
 def test_frictionless_strength_is_that_of_a_frictionless_packing(frictionless):
     """A frictionless disk packing resists shear only by its geometry: sin φ* ≈ 0.1 (thesis
-    φ*₀ ≈ 7°, sin = 0.12; our frictionless simple shear μ*_c = 0.14 ± 0.04). With
-    sin φ = q/(q + 2p): the residual must lie in 0.04 < sin φ_R < 0.2 (2.3°–11.5°; one 400-disk
-    test fluctuates by ±30 % in q) and the peak, the largest smoothed q over the whole curve,
-    below sin φ_P = 1/3 (q/p < 1; at μ_s = 0.3 the same samples give q/p ≈ 3) and above the
-    residual."""
+    φ*₀ ≈ 7°, sin = 0.12; our frictionless simple shear μ*_c = 0.14 ± 0.04). Its q/p
+    oscillates between ≈ 0.1 and 0.6 along the test (rigid frictionless grains rearrange in
+    bursts), so the mobilised friction is taken from the mean q over ε_q ≥ 0.05 (sin φ =
+    q/(q + 2p)): it must lie in 0.05 < sin φ < 0.2 (2.9°–11.5°; seeds 1–3 give 9.0°, 6.1°,
+    4.7°). The peak, the largest smoothed q over the whole curve, must stay below
+    sin φ_P = 1/3 (q/p < 1; at μ_s = 0.3, μ_r = 0 the same sample gives q/p = 1.2) and
+    above that mean."""
     _, r = frictionless
     p = r.pressure
-    sin_res = r.q_residual / (r.q_residual + 2 * p)
+    q_mean = float(np.mean(r.q[r.eps_q >= 0.05]))
+    sin_mob = q_mean / (q_mean + 2 * p)
     sin_peak = r.q_peak / (r.q_peak + 2 * p)
-    assert 0.04 < sin_res < 0.2, math.degrees(math.asin(sin_res))
-    assert sin_res <= sin_peak < 1 / 3, math.degrees(math.asin(sin_peak))
+    assert 0.05 < sin_mob < 0.2, math.degrees(math.asin(sin_mob))
+    assert sin_mob < sin_peak < 1 / 3, math.degrees(math.asin(sin_peak))
 
 
 def test_run_series_records_the_dt_half_retry(monkeypatch):
