@@ -35,7 +35,7 @@ def test_envelope_force_is_the_gradient_of_the_enclosed_area():
     r = rng.uniform(0.4, 0.9, 9)
     y0, y1, spacing, probe = 0.0, 10.0, 0.05, 0.3
     touching = np.ones(9, bool)
-    best, who = _first_hits(x, r, y0, y1, spacing, 1.0, touching, probe)
+    _, who = _first_hits(x, r, y0, y1, spacing, 1.0, touching, probe)
     unit = np.zeros((9, 2))
     _envelope_forces(x, r, y0, spacing, who, probe, 1.0, unit)
     # each loaded cell carries its height, inwards (+x on the left): p per unit height
@@ -56,7 +56,7 @@ def test_envelope_force_is_the_gradient_of_the_enclosed_area():
 def test_envelope_skips_disks_not_in_contact():
     x = np.array([[0.0, 5.0], [3.0, 5.0]])
     r = np.array([1.0, 1.0])
-    best, who = _first_hits(x, r, 0.0, 10.0, 0.1, 1.0, np.array([False, True]), 0.0)
+    _, who = _first_hits(x, r, 0.0, 10.0, 0.1, 1.0, np.array([False, True]), 0.0)
     assert set(who[who >= 0]) == {1}  # the ray passes through the disk in flight
 
 
@@ -69,7 +69,7 @@ def frictionless():
 
 def test_frictionless_biaxial_runs_without_runaway(frictionless):
     sample, r = frictionless
-    x0, x1, y0, y1 = sample.box
+    x0, x1, _, _ = sample.box
     width = x1 - x0
     assert r.membrane == "envelope"
     assert r.eps_1[-1] >= BiaxialSettings().strain_max
