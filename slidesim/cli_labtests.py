@@ -29,6 +29,15 @@ def _fail(exc: Exception) -> None:
     sys.exit(1)
 
 
+def _pm(value, ci, scale=1.0, spec=".1f") -> str:
+    """"v ± ci" with one decimal; "—" for a missing value, no "±" for a missing interval
+    (a two-pressure envelope has no confidence interval)."""
+    if value is None:
+        return "—"
+    text = f"{value * scale:{spec}}"
+    return text if ci is None else f"{text} ± {ci * scale:{spec}}"
+
+
 @click.command("biaxial")
 @click.option("--mu-s", type=click.FloatRange(min=0), required=True, help="sliding friction μ_s")
 @click.option("--mu-r", type=click.FloatRange(min=0), required=True, help="rolling friction μ_r")
@@ -48,10 +57,13 @@ def _fail(exc: Exception) -> None:
               show_default=True, help="stop each test at this axial strain ε1")
 @click.option("--tolerance", type=click.FloatRange(min=0, min_open=True), default=1e-3,
               show_default=True, help="Gauss–Seidel tolerance")
+@click.option("--membrane", type=click.Choice(["envelope", "column"]), default="envelope",
+              show_default=True, help="confinement: pressure on the sample's outer surface "
+              "(envelope) or the thesis' column of membrane disks (docs/labtests.md)")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True)
 @click.option("--json", "as_json", is_flag=True, help="print the summary as one JSON object")
 def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, strain_max,
-                    tolerance, out_dir, as_json):
+                    tolerance, membrane, out_dir, as_json):
     """Biaxial test series → φ*_P, φ*_R, c, A*, ψ with curves and Mohr circles (SPEC §5)."""
     from pathlib import Path
 
@@ -69,7 +81,8 @@ def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, st
         raise click.BadParameter(f"{seeds!r}: give comma-separated integers", param_hint="--seeds")
     start = time.perf_counter()
     try:
-        settings = BiaxialSettings(dt=dt, strain_max=strain_max, tolerance=tolerance)
+        settings = BiaxialSettings(dt=dt, strain_max=strain_max, tolerance=tolerance,
+                                   membrane=membrane)
 
         def progress(r):
             if not as_json:
@@ -121,11 +134,12 @@ def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, st
         click.echo(f"{summary['wall_time_s']:.0f} s; outputs in {out_dir}")
     else:
         pk, rs = summary["peak_envelope"], summary["residual_envelope"]
-        click.echo(f"φ*_P = {pk['phi_deg']:.1f} ± {pk['phi_ci95_deg']:.1f}°, c = "
-                   f"{pk['cohesion'] / 1e3:.1f} ± {pk['cohesion_ci95'] / 1e3:.1f} kN/m, A* = "
-                   f"{summary['adhesion_pa'] / 1e3:.1f} kN/m")
-        click.echo(f"φ*_R = {rs['phi_deg']:.1f} ± {rs['phi_ci95_deg']:.1f}°, c_R = "
-                   f"{rs['cohesion'] / 1e3:.1f} kN/m; ψ = {summary['dilatancy_deg']:.1f}°; "
+        click.echo(f"φ*_P = {_pm(pk['phi_deg'], pk['phi_ci95_deg'])}°, c = "
+                   f"{_pm(pk['cohesion'], pk['cohesion_ci95'], 1e-3)} kN/m, A* = "
+                   f"{_pm(summary['adhesion_pa'], None, 1e-3)} kN/m")
+        click.echo(f"φ*_R = {_pm(rs['phi_deg'], rs['phi_ci95_deg'])}°, c_R = "
+                   f"{_pm(rs['cohesion'], None, 1e-3)} kN/m; ψ = "
+                   f"{_pm(summary['dilatancy_deg'], None)}°; "
                    f"I_max = {summary['inertial_number_max']:.2g}")
         click.echo(f"{summary['wall_time_s']:.0f} s; outputs in {out_dir} (summary.json, "
                    "biaxial.h5, figures/)")

@@ -26,6 +26,19 @@ def test_biaxial_cli_writes_summary(tmp_path):
     assert (out / "figures" / "mohr_circles.png").exists()
 
 
+def test_biaxial_cli_membrane_option(tmp_path):
+    out = tmp_path / "column"
+    res = CliRunner().invoke(biaxial_command, [
+        "--mu-s", "0.3", "--mu-r", "0.1", "--sigma-a", "1e5", "--pressures", "1e6,2e6",
+        "--n", "60", "--strain-max", "0.01", "--membrane", "column", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "column" in (out / "summary.json").read_text()
+    bad = CliRunner().invoke(biaxial_command, [
+        "--mu-s", "0.3", "--mu-r", "0.1", "--sigma-a", "1e5", "--membrane", "rubber",
+        "--out", str(tmp_path / "x")])
+    assert bad.exit_code == 2 and "--membrane" in bad.output
+
+
 def test_shear_cli_writes_summary(tmp_path):
     out = tmp_path / "shear"
     res = CliRunner().invoke(shear_command, [
