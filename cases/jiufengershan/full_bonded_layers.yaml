@@ -1,8 +1,8 @@
 # Jiufengershan slide, thesis-size model (full.yaml) with its layers cemented to each other:
 # sigma_a = 100 kN/m between layers too (thesis 5.3.2 has 0), and SR at its residual strength after
-# the creep (as quick.yaml). full.yaml's d 1-4 m slab, whose 10 m layers meet on cohesionless
-# 16.7 deg interfaces under a 21 deg dip, finds no equilibrium on SR (docs/preparation.md,
-# "Status of the full case"); this variant tests whether the layers' separate toes are why.
+# the creep (as quick.yaml). A test of why full.yaml's d 1-4 m slab finds no equilibrium on SR.
+# Measured (docs/preparation.md, "Status of the full case"): it does not stand either (the slab
+# rests only at mu_SR = 0.354), so the layer interfaces are not the reason.
 description: >-
   Jiufengershan (Chi-Chi 1999) bedding-parallel slab, 5 layers x 10 m on a 21 deg rupture
   surface, water table rising from 0 to 40 m; thesis chapter 5 parameters (tables 5.1, 5.2).
