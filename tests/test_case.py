@@ -26,7 +26,7 @@ from slidesim.cli_check import check_command
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / "cases"
 JIU = CASES / "jiufengershan"
-BUNDLED = [JIU / "full.yaml", JIU / "quick.yaml"]
+BUNDLED = sorted(JIU.glob("*.yaml"))      # full, quick and their variants
 
 
 def _raw(path: Path) -> dict:
