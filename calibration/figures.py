@@ -15,6 +15,17 @@ from scipy import optimize, stats
 
 RESULTS = Path(__file__).parent / "results"
 FIGURES = Path(__file__).parent.parent / "docs" / "figures" / "labtests"
+
+
+def _save(fig, name: str) -> None:
+    """Lay out, write FIGURES/name at 110 dpi and close."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(FIGURES / name, dpi=110)
+    plt.close(fig)
+
+
 KEYS = ("phi_peak_deg", "cohesion_peak_pa", "adhesion_pa", "phi_res_deg", "dilatancy_deg")
 
 
@@ -68,9 +79,7 @@ def main():
         axes[0].set(xlabel="ε_q", ylabel="q / p", title="μ_s 0.3, μ_r 0.1, σ_a 100 kN/m (seed 1)")
         axes[0].legend(fontsize=7)
         axes[1].set(xlabel="ε_q", ylabel="ε_p (< 0 dilatant)")
-        fig.tight_layout()
-        fig.savefig(FIGURES / "table51_curves.png", dpi=110)
-        plt.close(fig)
+        _save(fig, "table51_curves.png")
 
     # ---- σ_a: friction angles independent of σ_a, A* ∝ σ_a
     sa, _ = _load("sigma_a")
@@ -108,9 +117,7 @@ def main():
                              yerr=[rows[s][key]["ci95"] for s in s_a], fmt="o-", capsize=3, label=lab)
         axes[1].set(xlabel="σ_a (kN/m)", ylabel="angle (°)", title="friction angles against σ_a")
         axes[1].legend(fontsize=8)
-        fig.tight_layout()
-        fig.savefig(FIGURES / "adhesion_sigma_a.png", dpi=110)
-        plt.close(fig)
+        _save(fig, "adhesion_sigma_a.png")
 
     # ---- φ*_R(μ_s), eq. 3.10: every stored series (seeds 1–3) is one point of the fit
     mu, failed = _load("mu_s")
@@ -165,9 +172,7 @@ def main():
         ax.set(xlabel="φ_s = atan μ_s (°)", ylabel="friction angle (°)",
                title="σ_a = 0, p = 1, 2, 4 MN/m, 400 disks, seeds 1–3")
         ax.legend(fontsize=6)
-        fig.tight_layout()
-        fig.savefig(FIGURES / "residual_friction_mu_s.png", dpi=110)
-        plt.close(fig)
+        _save(fig, "residual_friction_mu_s.png")
 
     # ---- shear
     sh, _ = _load("shear")
@@ -183,9 +188,7 @@ def main():
         ax.axvspan(0.8, 2.0, color="0.92")
         ax.set(xlabel="γ", ylabel="μ*", title="simple shear, σ = 1 MN/m, 400 disks")
         ax.legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(FIGURES / "shear_mu_gamma.png", dpi=110)
-        plt.close(fig)
+        _save(fig, "shear_mu_gamma.png")
 
     # ---- protocol: speed against error
     analysis["protocol"] = protocol_analysis(groups.get("low_p", []))
@@ -347,9 +350,7 @@ def reproduction_analysis(plt) -> dict:
             ax.legend(fontsize=6)
         fig.suptitle(f"table 5.1 at n = {row['n']}, tolerance {row['tolerance']:g}, "
                      f"{row['membrane']} membrane", fontsize=9)
-        fig.tight_layout()
-        fig.savefig(FIGURES / "table51_reproduction.png", dpi=110)
-        plt.close(fig)
+        _save(fig, "table51_reproduction.png")
     if be:
         fig, ax = plt.subplots(figsize=(5.5, 4))
         for sa, a, seed in pts:
@@ -367,9 +368,7 @@ def reproduction_analysis(plt) -> dict:
         ax.set(xlabel="σ_a (kN/m)", ylabel="A* (kN/m)",
                title="A*(σ_a) at the reproduction protocol")
         ax.legend(fontsize=7)
-        fig.tight_layout()
-        fig.savefig(FIGURES / "beta_reproduction.png", dpi=110)
-        plt.close(fig)
+        _save(fig, "beta_reproduction.png")
     return out
 
 
@@ -583,9 +582,7 @@ def protocol_figure(pa: dict, plt) -> None:
                ylabel=f"|paired error| of {lab}")
         ax.set_title("n = 400, same samples, vs I = 2e-3 & tolerance 1e-4", fontsize=8)
         ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(FIGURES / "protocol_speed_error.png", dpi=110)
-    plt.close(fig)
+    _save(fig, "protocol_speed_error.png")
 
 
 if __name__ == "__main__":
