@@ -359,6 +359,15 @@ class SolverSpec(_Strict):
     max_sweeps: int = Field(
         default=200, ge=1, description="Maximum Gauss–Seidel sweeps per step (count)."
     )
+    min_sweeps: int = Field(
+        default=2,
+        ge=1,
+        description="Minimum Gauss–Seidel sweeps per step (count, at most max_sweeps). In a "
+        "large packing at rest the warm-started impulses change little per sweep long before "
+        "they balance the loads, so the convergence measure stops early and the packing "
+        "creeps; a floor of sweeps removes that creep (docs/engine.md, \"Sweeps in "
+        "quasi-static packings\").",
+    )
     convergence: Literal["mean_impulse_change", "sum_normal"] = Field(
         default="mean_impulse_change",
         description="mean_impulse_change: mean relative change of the impulses between "
@@ -1159,6 +1168,13 @@ def _check_solver_run(case: Case, problems: list[Problem]) -> None:
             f"'{name}'): over one step g·Δt² and g·Δt must stay small versus r_min, so "
             f"Δt ≤ 0.05·sqrt(r_min/g) = {dt_max:.3g} s",
             f"set solver.dt_s ≤ {dt_max:.3g}",
+        ))
+    if case.solver.min_sweeps > case.solver.max_sweeps:
+        problems.append(Problem(
+            "solver.min_sweeps",
+            f"min_sweeps = {case.solver.min_sweeps} exceeds max_sweeps = "
+            f"{case.solver.max_sweeps}",
+            f"set solver.min_sweeps ≤ {case.solver.max_sweeps} or raise solver.max_sweeps",
         ))
     relax_dt = case.run.preparation.relaxation.dt_s
     if relax_dt is not None and relax_dt > dt_max:

@@ -29,7 +29,8 @@ GRAVITY = (0.0, -9.81)
 def solver_settings(case) -> SolverSettings:
     """The Gauss–Seidel settings of ``case.solver``."""
     s = case.solver
-    return SolverSettings(tolerance=s.tolerance, max_sweeps=s.max_sweeps, measure=s.convergence)
+    return SolverSettings(tolerance=s.tolerance, max_sweeps=s.max_sweeps,
+                          min_sweeps=s.min_sweeps, measure=s.convergence)
 
 
 def _bond_params(bond) -> dict[str, float]:

@@ -32,7 +32,7 @@ TINY = {
     "lines": {"floor": {"mu_s": 0.5, "mu_r": 0.02, "sigma_a_n_m": 2.0e4,
                         "bond": {"delta_cre": 0.04}},
               "left": {"mu_s": 0.0}, "right": {"mu_s": 0.0}},
-    "solver": {"dt_s": 4.0e-3, "tolerance": 1.0e-3, "max_sweeps": 100},
+    "solver": {"dt_s": 4.0e-3, "tolerance": 1.0e-3, "max_sweeps": 100, "min_sweeps": 7},
     "run": {"preparation": {"deposition": {"seed": 3},
                             "relaxation": {"max_velocity_m_s": 0.01,
                                            "kinetic_energy_ratio": 1.0e-4, "max_time_s": 6.0}},
@@ -76,6 +76,7 @@ def test_groups_lines_and_disks(built):
     assert sim.bonds.n == 0
     assert sim.dt == 4e-3 and sim.theta == 0.5
     assert sim.solver.tolerance == 1e-3 and sim.solver.max_sweeps == 100
+    assert sim.solver.min_sweeps == 7
     assert sim.solver.measure == "mean_impulse_change"
     np.testing.assert_allclose(sim.loads[0].g, [0.0, -9.81])
 

@@ -1,0 +1,79 @@
+"""Solver sweeps against the state of a prepared slope: the creep of an under-solved slab.
+
+Prepares a case (default ``cases/jiufengershan/medium.yaml``) once per value of
+``solver.min_sweeps`` and prints, for each: the CPU time of the preparation, whether its
+friction ramp stalled (and the μ_s the stalled lines were held at), the mobilisation T/(μN')
+of each line at rest, the slab bonds broken during the creep, and the stillness at rest (max
+speed, kinetic energy).
+
+Why (docs/engine.md, "Sweeps in quasi-static packings"): warm-started Gauss–Seidel changes the
+impulses of a large packing at rest by a tiny fraction per sweep long before they balance the
+loads, so the convergence measure (Σ|Δr|/Σ|r|) is met after ``min_sweeps`` sweeps while the
+load is still unbalanced; the slab then creeps. The tolerance cannot tell (the measure is
+already small), a floor of sweeps can.
+
+Run: ``python benchmarks/bench_slope_sweeps.py [CASE] --min-sweeps 2 40 [--tolerance T]``
+(≈ 2–7 min of CPU per value for medium.yaml). Nothing is cached.
+"""
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from slidesim.case import load_case
+from slidesim.scene.prepare import prepare
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def one(case_path: Path, min_sweeps: int, tolerance: float | None) -> dict:
+    case = load_case(case_path)
+    solver = {"min_sweeps": min_sweeps, "max_sweeps": max(case.solver.max_sweeps, min_sweeps)}
+    if tolerance is not None:
+        solver["tolerance"] = tolerance
+    case = case.model_copy(update={"solver": case.solver.model_copy(update=solver)})
+    cpu = time.process_time()
+    scene = prepare(case, use_cache=False)
+    cpu = time.process_time() - cpu
+    rel = scene.relaxation
+    final = rel.equilibrate or rel.settle
+    return {
+        "min_sweeps": min_sweeps,
+        "tolerance": case.solver.tolerance,
+        "cpu_s": round(cpu, 1),
+        "stalled_at_mu_s": rel.cemented_at_mu_s,
+        "mobilisation": rel.mobilisation.get("equilibrate", rel.mobilisation.get("settle")),
+        "slab_bonds_broken": rel.bonds_broken,
+        "relaxed": final.reached,
+        "max_velocity_m_s": final.max_velocity_m_s,
+        "kinetic_energy_j": final.kinetic_energy_j,
+        "mean_sweeps": final.mean_sweeps,
+    }
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("case", nargs="?", default=ROOT / "cases/jiufengershan/medium.yaml",
+                        type=Path)
+    parser.add_argument("--min-sweeps", type=int, nargs="+", default=[2, 40])
+    parser.add_argument("--tolerance", type=float, default=None)
+    parser.add_argument("--json", type=Path, default=None, help="write the rows here too")
+    args = parser.parse_args()
+    rows = []
+    for k in args.min_sweeps:
+        row = one(args.case, k, args.tolerance)
+        rows.append(row)
+        mob = ", ".join(f"{n} {v:.3f}" for n, v in row["mobilisation"].items())
+        stall = (", ".join(f"{n} {v:.4f}" for n, v in row["stalled_at_mu_s"].items())
+                 or "no stall")
+        print(f"min_sweeps {k:4d}  tol {row['tolerance']:.0e}  CPU {row['cpu_s']:7.1f} s  "
+              f"ramp: {stall}  T/(μN'): {mob}  slab bonds broken {row['slab_bonds_broken']}  "
+              f"at rest: max v {row['max_velocity_m_s']:.1e} m/s, KE {row['kinetic_energy_j']:.1e} J",
+              flush=True)
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=1))
+
+
+if __name__ == "__main__":
+    main()
