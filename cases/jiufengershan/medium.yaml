@@ -54,6 +54,8 @@ solver:
   theta: 0.5
   tolerance: 5.0e-3
   max_sweeps: 200
+  min_sweeps: 40               # at 2 sweeps a step the slab creeps and the preparation stalls
+                               # (docs/engine.md, "Sweeps in quasi-static packings")
 
 run:
   preparation:

@@ -54,6 +54,9 @@ solver:
   theta: 0.5
   tolerance: 5.0e-3
   max_sweeps: 200
+  min_sweeps: 80               # a floor of sweeps: at 2 a step the slab at rest is under-solved
+                               # and creeps; h_c 21.7 / 18.5 / 21.9 / 21.8 m at 2 / 40 / 80 / 160
+                               # (docs/engine.md, "Sweeps in quasi-static packings")
 
 run:
   preparation:

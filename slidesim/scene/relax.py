@@ -534,6 +534,9 @@ def _ramp_line_friction(sim, original: dict, ramp_s: float, notify,
     the hold values: the least sticky μ_s of the last ``ramp_s``, ``CREEP_HOLD_MARGIN`` of the
     range stickier (the slab then comes to rest, and the lines' cohesion takes up the rest
     once they are cemented: the slab was cemented at rest at the lowest friction it stood on).
+    A stall is also what too few Gauss–Seidel sweeps per step give: the under-solved slab
+    creeps at any friction (medium.yaml at two sweeps a step stalls at μ_SR 0.330, at 40 it
+    does not stall; ``solver.min_sweeps``, docs/engine.md "Sweeps in quasi-static packings").
     """
     from slidesim.interactions import Interaction
 

@@ -135,3 +135,23 @@ def test_cli(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("section: {}\n")
     assert runner.invoke(prepare_command, [str(bad)]).exit_code == 2
+
+
+@pytest.mark.slow
+def test_medium_slab_comes_to_rest_with_its_sweep_floor():
+    """medium.yaml (6 146 disks) with its floor of sweeps per step: the friction ramp brings
+    the slab onto BF without stalling, SR ends at its friction limit (two sweeps a step stall
+    at μ_SR ≈ 0.33 with SR at 0.956 of μN', docs/engine.md "Sweeps in quasi-static
+    packings"), and the slab is still (max speed ≪ the 0.02 m/s criterion). ≈ 2 min."""
+    from pathlib import Path
+
+    from slidesim.case import load_case
+
+    case = load_case(Path(__file__).resolve().parents[2] / "cases/jiufengershan/medium.yaml")
+    assert case.solver.min_sweeps >= 40
+    scene = prepare(case, use_cache=False)
+    rel = scene.relaxation
+    assert rel.equilibrate.reached
+    assert rel.cemented_at_mu_s == {}
+    assert rel.mobilisation["equilibrate"]["SR"] > 0.98
+    assert rel.equilibrate.max_velocity_m_s < 1e-3
