@@ -58,6 +58,9 @@ solver:
   theta: 0.5
   tolerance: 1.0e-3
   max_sweeps: 200
+  min_sweeps: 80               # at 2 sweeps a step the slab at rest is under-solved and creeps
+                               # (docs/engine.md); with 80 the preparation is slow (still in its
+                               # friction ramp after 1 h 44 min here, docs/preparation.md)
   convergence: mean_impulse_change
 
 run:
