@@ -21,6 +21,7 @@ Groups:
   mu_s0     μ_s = 0 (and 0.3) at μ_r ∈ {0, 0.1}, σ_a = 0, seeds 1–3, envelope membrane
   sweeps    n = 800, tolerance 1e-4 at max_sweeps 200 / 1000 (sweeps_tight: 1e-5 at 1000)
   table51_tight  table 5.1 at the reproduction protocol (n = 1600, tolerance 1e-4), seeds 1–6
+  table51_converged  table 5.1 at n = 1600, tolerance 1e-5 (max_sweeps 1000), seeds 1–2
   beta      σ_a = 200 and 50 kN/m at the reproduction protocol, seeds 1–4
 """
 
@@ -285,6 +286,16 @@ def table51_tight(seeds=(1, 2, 3, 4, 5, 6)):
         _samples.clear()
 
 
+def table51_converged(seeds=(1, 2)):
+    """Table 5.1 at n = 1600 with the solver tolerance a decade tighter than the reproduction
+    protocol (1e-5, max_sweeps 1000): how far c of the reproduction protocol is from its
+    solver-converged value, on the same samples as ``table51_tight``."""
+    for seed in seeds:
+        biaxial_job("table51_converged", f"n{TIGHT_N}_tol1e-05_seed{seed}", TIGHT_N, seed, LOW_P,
+                    0.3, 0.1, 1e5, replace(ENVELOPE, tolerance=1e-5, max_sweeps=1000))
+        _samples.clear()
+
+
 def beta(seeds=(1, 2, 3, 4), sigmas=(2e5, 5e4)):
     """A*(σ_a) at the reproduction protocol (σ_a = 100 kN/m is table51_tight): σ_a = 200 and
     50 kN/m at the same pressures p = 0.1–1.6 MN/m, seed by seed (both σ_a on one sample
@@ -300,7 +311,8 @@ GROUPS = {"table51": table51, "sigma_a": sigma_a, "mu_s": mu_s, "shear": shear,
           "protocol": protocol, "protocol_solver": protocol_solver,
           "protocol_size": protocol_size, "protocol_combined": protocol_combined,
           "membrane": membrane, "mu_s0": mu_s0, "sweeps": sweeps, "sweeps_tight": sweeps_tight,
-          "table51_tight": table51_tight, "beta": beta}
+          "table51_tight": table51_tight, "table51_converged": table51_converged,
+          "beta": beta}
 
 
 if __name__ == "__main__":

@@ -39,7 +39,7 @@ from slidesim.scene.relax import (RelaxationCriterion, RelaxationNotReachedError
                                   RelaxationWarning, SlopeRelaxation, bond_counts, relax_slope)
 from slidesim.scene.sizes import SieveCurve, UniformByNumber, UniformByVolume
 
-PREPARE_FORMAT = 4
+PREPARE_FORMAT = 5
 """Bumped when the preparation procedure or the cache file layout changes."""
 
 CACHE_DIR_NAME = ".slidesim-cache"

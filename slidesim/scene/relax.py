@@ -281,6 +281,13 @@ CREEP_RAMP_S = 4.0
 CREEP_RAMP_CAP = 20
 """The ramp gives up after this many × ``ramp_s`` of simulated time with the lines' μ_s still
 above their own (the slab keeps creeping: it has no frictional equilibrium on its lines)."""
+CREEP_STALL_RAMPS = 2
+"""The ramp is also stalled once its progress f (0 at the start values, 1 at the lines' own)
+has not risen ``CREEP_STALL_PROGRESS`` above its best for this many × ``ramp_s``: it dithers at
+a plateau (full.yaml at 80 and 160 sweeps a step: f 0.63–0.66 from ≈ 6 s into the ramp to its
+80 s cap, the slab at the creep speed throughout)."""
+CREEP_STALL_PROGRESS = 0.01
+"""Progress of f (fraction of the ramp's range) that counts as the ramp still advancing."""
 CREEP_HOLD_MARGIN = 0.1
 """On a stalled ramp, the lines are held this fraction of the ramp's range stickier than the
 least sticky μ_s of its last ``ramp_s`` while the slab comes to rest and is cemented."""
@@ -512,6 +519,36 @@ def _restore(sim, original: dict) -> None:
         sim.table.set(a, b, inter)
 
 
+class RampProgress:
+    """Whether the creep ramp of :func:`_ramp_line_friction` has stalled, from its progress f.
+
+    ``stalled(f)`` is called once per step with the step's f (0: the start values, 1: the
+    lines' own; ``n_full`` steps make a whole ramp). Stalled, while f < 1:
+
+    * **plateau** — f once advanced (by ``CREEP_STALL_PROGRESS``) and has not risen
+      ``CREEP_STALL_PROGRESS`` above its best for ``CREEP_STALL_RAMPS`` × ``n_full`` steps: it
+      dithers (a slab that keeps creeping at that friction). A slab still settling at the
+      ramp's start holds f at 0 without a plateau;
+    * **cap** — ``CREEP_RAMP_CAP`` × ``n_full`` steps in all.
+    """
+
+    def __init__(self, n_full: int):
+        self.n_full = int(n_full)
+        self.steps = 0
+        self.best = 0.0          # highest f that counted as progress
+        self.best_step = -1      # its step (-1: no progress yet)
+
+    def stalled(self, f: float) -> bool:
+        self.steps += 1
+        if f >= self.best + CREEP_STALL_PROGRESS:
+            self.best, self.best_step = f, self.steps
+        if f >= 1.0:
+            return False
+        plateau = (self.best_step >= 0
+                   and self.steps - self.best_step >= CREEP_STALL_RAMPS * self.n_full)
+        return plateau or self.steps >= CREEP_RAMP_CAP * self.n_full
+
+
 def _ramp_line_friction(sim, original: dict, ramp_s: float, notify,
                         creep_speed: float) -> tuple[float, dict]:
     """Bring the stuck lines' μ_s back down to ``original`` while the slab creeps; returns the
@@ -530,8 +567,9 @@ def _ramp_line_friction(sim, original: dict, ramp_s: float, notify,
 
     Stall: a slab that has no frictional equilibrium at its lines' own μ_s (full.yaml: limit
     equilibrium without SR's cohesion gives FS = 1.0002) keeps creeping and the ramp dithers
-    above the lines' values. After ``CREEP_RAMP_CAP`` × ``ramp_s`` the ramp stops and returns
-    the hold values: the least sticky μ_s of the last ``ramp_s``, ``CREEP_HOLD_MARGIN`` of the
+    above the lines' values. Once f has not risen ``CREEP_STALL_PROGRESS`` above its best for
+    ``CREEP_STALL_RAMPS`` × ``ramp_s`` (a plateau), or after ``CREEP_RAMP_CAP`` × ``ramp_s`` in
+    all, the ramp stops and returns the hold values: the least sticky μ_s of the last ``ramp_s``, ``CREEP_HOLD_MARGIN`` of the
     range stickier (the slab then comes to rest, and the lines' cohesion takes up the rest
     once they are cemented: the slab was cemented at rest at the lowest friction it stood on).
     A stall is also what too few Gauss–Seidel sweeps per step give: the under-solved slab
@@ -549,6 +587,7 @@ def _ramp_line_friction(sim, original: dict, ramp_s: float, notify,
     n_full = max(1, int(math.ceil(ramp_s / sim.dt - 1e-9)))
     f = 0.0        # 0: start values, 1: the lines' own
     recent = np.zeros(n_full)      # f over the last n_full steps (a ring)
+    progress = RampProgress(n_full)
     peak = 0.0
     steps = 0
     t0 = time.perf_counter()
@@ -563,7 +602,7 @@ def _ramp_line_friction(sim, original: dict, ramp_s: float, notify,
             stats = sim.step()
             steps += 1
             peak = max(peak, stats.kinetic_energy)
-            stalled = f < 1.0 and steps >= CREEP_RAMP_CAP * n_full
+            stalled = progress.stalled(f)
             if steps % 50 == 0 or f >= 1.0 or stalled:
                 notify("relax", {"stage": "ramp", "t": sim.t, "steps": steps,
                                  "kinetic_energy": stats.kinetic_energy, "ke_ratio": f,

@@ -161,8 +161,9 @@ def test_creep_method_cements_the_lines_at_rest(case_and_packing):
 
 def test_creep_ramp_that_stalls_cements_the_lines_at_the_hold_friction(case_and_packing):
     """A slab that never slows below the creep speed (creep_speed = 0 here: the ramp can only
-    go back up) stalls the ramp after CREEP_RAMP_CAP × ramp_s; the lines are then held at the
-    hold friction while the slab comes to rest and is cemented, and restored afterwards."""
+    go back up) stalls the ramp after CREEP_RAMP_CAP × ramp_s (f never advanced: no plateau);
+    the lines are then held at the hold friction while the slab comes to rest and is cemented,
+    and restored afterwards."""
     from slidesim.scene.relax import CREEP_RAMP_CAP, SETTLE_LINE_MU_S
 
     case, packing = case_and_packing
@@ -185,6 +186,42 @@ def test_creep_ramp_that_stalls_cements_the_lines_at_the_hold_friction(case_and_
     assert result.bonds_final_by_kind["line:floor"] > 0
     assert type(result).from_dict(result.as_dict()).cemented_at_mu_s == {"floor": held}
     assert "ramp stalled" in result.summary()
+
+
+def _first_stall(progress, series):
+    for step, f in enumerate(series, start=1):
+        if progress.stalled(f):
+            return step
+    return None
+
+
+def test_ramp_that_dithers_at_a_plateau_is_stalled_after_its_window():
+    """f climbs to 0.6 and then dithers ±0.004 (full.yaml's ramp: 0.63–0.66): stalled
+    CREEP_STALL_RAMPS × n_full steps after its last advance of CREEP_STALL_PROGRESS."""
+    from slidesim.scene.relax import CREEP_STALL_PROGRESS, CREEP_STALL_RAMPS, RampProgress
+
+    n_full = 100
+    climb = np.arange(1, 61) / n_full                         # 0.01 … 0.60
+    dither = 0.6 + 0.004 * np.sin(np.arange(5000) * 0.3)
+    series = np.concatenate([climb, dither])
+    last_advance = int(np.flatnonzero(np.maximum.accumulate(series) >= 0.6 - 1e-12)[0]) + 1
+    assert CREEP_STALL_PROGRESS > 0.004                        # the dither is not progress
+    assert _first_stall(RampProgress(n_full), series) == last_advance + CREEP_STALL_RAMPS * n_full
+
+
+def test_ramp_that_advances_slowly_or_settles_first_is_not_a_plateau():
+    """A slow, steady climb (a third of the full rate) reaches 1 without a stall; a slab still
+    settling at the start (f = 0 for longer than the plateau window) is not a plateau: only the
+    cap of CREEP_RAMP_CAP × n_full stops a ramp that never advances."""
+    from slidesim.scene.relax import CREEP_RAMP_CAP, CREEP_STALL_RAMPS, RampProgress
+
+    n_full = 90
+    slow = np.minimum(1.0, np.arange(1, 3 * n_full + 1) / (3 * n_full))
+    assert _first_stall(RampProgress(n_full), slow) is None
+    late = np.concatenate([np.zeros(3 * CREEP_STALL_RAMPS * n_full),
+                           np.minimum(1.0, np.arange(1, n_full + 1) / n_full)])
+    assert _first_stall(RampProgress(n_full), late) is None
+    assert _first_stall(RampProgress(n_full), np.zeros(50 * n_full)) == CREEP_RAMP_CAP * n_full
 
 
 def test_creep_cements_only_the_listed_lines(case_and_packing):
