@@ -283,10 +283,12 @@ CREEP_RAMP_CAP = 20
 above their own (the slab keeps creeping: it has no frictional equilibrium on its lines)."""
 CREEP_STALL_RAMPS = 2
 """The ramp is also stalled once its progress f (0 at the start values, 1 at the lines' own)
-has not risen ``CREEP_STALL_PROGRESS`` above its best for this many × ``ramp_s``: it dithers at
-a plateau (full.yaml at 80 and 160 sweeps a step: f 0.63–0.66 from ≈ 6 s into the ramp to its
-80 s cap, the slab at the creep speed throughout)."""
-CREEP_STALL_PROGRESS = 0.01
+has not risen ``CREEP_STALL_PROGRESS`` above its best for this many × ``ramp_s``: it advances at
+less than ``CREEP_STALL_PROGRESS`` / ``CREEP_STALL_RAMPS`` (1/20) of its own rate, or dithers
+(full.yaml at 160 sweeps a step: f 0.63–0.66 from ≈ 6 s into the ramp on; at 80 sweeps a step
+it slowed down: 0.54 to 0.68 from 6 to 10.6 s into the ramp, a rate of 0.24 per 2 ramp_s, and
+it was still above the lines' own values at the 80 s cap)."""
+CREEP_STALL_PROGRESS = 0.1
 """Progress of f (fraction of the ramp's range) that counts as the ramp still advancing."""
 CREEP_HOLD_MARGIN = 0.1
 """On a stalled ramp, the lines are held this fraction of the ramp's range stickier than the

@@ -196,17 +196,20 @@ def _first_stall(progress, series):
 
 
 def test_ramp_that_dithers_at_a_plateau_is_stalled_after_its_window():
-    """f climbs to 0.6 and then dithers ±0.004 (full.yaml's ramp: 0.63–0.66): stalled
-    CREEP_STALL_RAMPS × n_full steps after its last advance of CREEP_STALL_PROGRESS."""
+    """f climbs at the full rate to 0.6 and then dithers ±0.004 (full.yaml's ramp at 160 sweeps:
+    0.63–0.66): stalled CREEP_STALL_RAMPS × n_full steps after its last advance of
+    CREEP_STALL_PROGRESS, which lies within CREEP_STALL_PROGRESS × n_full steps before f first
+    reached the plateau."""
     from slidesim.scene.relax import CREEP_STALL_PROGRESS, CREEP_STALL_RAMPS, RampProgress
 
     n_full = 100
-    climb = np.arange(1, 61) / n_full                         # 0.01 … 0.60
+    climb = np.arange(1, 61) / n_full                         # 0.01 … 0.60 at the full rate
     dither = 0.6 + 0.004 * np.sin(np.arange(5000) * 0.3)
     series = np.concatenate([climb, dither])
-    last_advance = int(np.flatnonzero(np.maximum.accumulate(series) >= 0.6 - 1e-12)[0]) + 1
     assert CREEP_STALL_PROGRESS > 0.004                        # the dither is not progress
-    assert _first_stall(RampProgress(n_full), series) == last_advance + CREEP_STALL_RAMPS * n_full
+    stall = _first_stall(RampProgress(n_full), series)
+    window = CREEP_STALL_RAMPS * n_full
+    assert 60 - CREEP_STALL_PROGRESS * n_full + window <= stall <= 60 + window
 
 
 def test_ramp_that_advances_slowly_or_settles_first_is_not_a_plateau():
