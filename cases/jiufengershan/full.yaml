@@ -60,7 +60,7 @@ solver:
   max_sweeps: 200
   min_sweeps: 80               # at 2 sweeps a step the slab at rest is under-solved and creeps
                                # (docs/engine.md); with 80 it stands at rest on SR, after a
-                               # 1 h 50 min preparation here (docs/preparation.md)
+                               # 33 min preparation here (docs/preparation.md)
   convergence: mean_impulse_change
 
 run:
