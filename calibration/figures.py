@@ -286,6 +286,28 @@ def reproduction_analysis(plt) -> dict:
             row["seeds_for_phi_peak_within_1deg"] = seeds_for(1.0 / max(abs(phi["mean"]), 1e-9),
                                                               phi["mean"], phi["std"])
         out["table51_tight"]["row"] = row
+    # table 5.1 a decade tighter (tolerance 1e-5, ≤ 1000 sweeps), paired with table51_tight
+    # on the same samples: how far the reproduction protocol is from solver convergence
+    cv, cvfail = _load("table51_converged")
+    out["table51_converged"] = {"failed": {k: v["failed"][:160] for k, v in cvfail.items()}}
+    pairs = sorted(((e, tt.get(f"n{e['n']}_seed{e['seed']}")) for e in cv.values()),
+                   key=lambda ab: ab[0]["seed"])
+    pairs = [(a, b) for a, b in pairs if b is not None]
+    if pairs:
+        out["table51_converged"]["row"] = {
+            "seeds": [a["seed"] for a, _ in pairs], "n": pairs[0][0]["n"],
+            "tolerance": pairs[0][0]["tolerance"], "max_sweeps": pairs[0][0]["max_sweeps"],
+            "cpu_s": _ci([_cpu(a) for a, _ in pairs]),
+            "sweeps_mean": float(np.mean([t["sweeps_mean"] for a, _ in pairs
+                                          for t in a["tests"]])),
+            "at_cap_fraction": float(np.mean([t["sweeps_at_cap"] / t["n_steps"]
+                                              for a, _ in pairs for t in a["tests"]])),
+            "residual_median": float(np.median([t["residual_median"] for a, _ in pairs
+                                                for t in a["tests"]])),
+            **{k: {"converged": _ci([a[k] for a, _ in pairs]),
+                   "reproduction": _ci([b[k] for _, b in pairs]),
+                   "converged_minus_reproduction": _ci([a[k] - b[k] for a, b in pairs])}
+               for k, _, _ in REPRO_KEYS}}
     # A*(σ_a) at the reproduction protocol: β through the origin over the per-seed values
     be, befail = _load("beta")
     out["beta"] = {"failed": {k: v["failed"][:160] for k, v in befail.items()}}

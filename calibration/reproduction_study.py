@@ -21,7 +21,7 @@ Groups:
   mu_s0     μ_s = 0 (and 0.3) at μ_r ∈ {0, 0.1}, σ_a = 0, seeds 1–3, envelope membrane
   sweeps    n = 800, tolerance 1e-4 at max_sweeps 200 / 1000 (sweeps_tight: 1e-5 at 1000)
   table51_tight  table 5.1 at the reproduction protocol (n = 1600, tolerance 1e-4), seeds 1–6
-  table51_converged  table 5.1 at n = 1600, tolerance 1e-5 (max_sweeps 1000), seeds 1–2
+  table51_converged  table 5.1 at n = 1600, tolerance 1e-5 (max_sweeps 1000), seeds 1–4
   beta      σ_a = 200 and 50 kN/m at the reproduction protocol, seeds 1–4
 """
 
@@ -286,7 +286,7 @@ def table51_tight(seeds=(1, 2, 3, 4, 5, 6)):
         _samples.clear()
 
 
-def table51_converged(seeds=(1, 2)):
+def table51_converged(seeds=(1, 2, 3, 4)):
     """Table 5.1 at n = 1600 with the solver tolerance a decade tighter than the reproduction
     protocol (1e-5, max_sweeps 1000): how far c of the reproduction protocol is from its
     solver-converged value, on the same samples as ``table51_tight``."""
