@@ -937,6 +937,15 @@ def _weakened_function(sim):
 
     return weakened
 
+def case_identity(case) -> str:
+    """sha256 of what the case says, not of how its file is written: the canonical JSON of the
+    validated case (every field, defaults filled in, paths as written). A checkpoint carries it,
+    so that ``--resume`` refuses a case whose content changed but not one whose comments or
+    layout did."""
+    content = json.dumps(case.model_dump(mode="json"), sort_keys=True, separators=(",", ":"),
+                         ensure_ascii=True)
+    return hashlib.sha256(content.encode("ascii")).hexdigest()
+
 
 def scene_from_case(case, cache_dir=None, progress: bool = True,
                     checkpoint_every: int | None = None) -> RunScene:
@@ -978,7 +987,7 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
     cs = case.cross_section
     lines = {name: (role, np.asarray(cs.line(name).points, float))
              for name, role in case.line_roles.items()}
-    text_hash = hashlib.sha256(case.source_text.encode()).hexdigest()
+    case_hash = case_identity(case)
     scene = RunScene(
         sim=sim, settings=settings_from_case(case, checkpoint_every), lines=lines,
         domain_names=list(case.domain_materials), water=water, pore_pressure=pore_pressure,
@@ -990,7 +999,7 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
                      "cache_key": getattr(prepared, "cache_key", None),
                      "report": prepared.summary(),
                      "le_error": le_error},
-        rebuild_id=f"{getattr(prepared, 'cache_key', '')}:{text_hash}",
+        rebuild_id=f"{getattr(prepared, 'cache_key', '')}:{case_hash}",
     )
     return scene
 

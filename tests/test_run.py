@@ -173,3 +173,25 @@ def test_critical_height_and_phases_definition():
     creeping = phase_times(t, np.where(t > 10, 0.3, 0.0), dt)
     assert creeping["triggering"] == pytest.approx(10.33, abs=0.05)
     assert creeping["propagation"] is None
+
+
+def test_case_identity_ignores_comments_but_not_content():
+    """--resume checks the case by what it says: a comment or a layout change keeps its
+    identity (a checkpoint stays usable), a changed value does not."""
+    from pathlib import Path
+
+    import yaml
+
+    from slidesim.case import parse_case
+    from slidesim.run import case_identity
+
+    path = Path(__file__).parent.parent / "cases" / "jiufengershan" / "quick.yaml"
+    text = path.read_text()
+
+    def identity(t):
+        return case_identity(parse_case(yaml.safe_load(t), base_dir=path.parent, source_text=t))
+
+    commented = "# a note added after the run started\n" + text.replace("\n", "  \n", 3)
+    assert identity(commented) == identity(text)
+    assert "rise_rate_m_s: 0.5 " in text
+    assert identity(text.replace("rise_rate_m_s: 0.5 ", "rise_rate_m_s: 0.3 ")) != identity(text)
