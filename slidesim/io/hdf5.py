@@ -253,7 +253,10 @@ def registry_markdown() -> str:
         "contacts as lines), plus `section.vtu` (the lines of the section), for ParaView; the "
         "same files come from `slidesim export-vtk DIR/result.h5 VTKDIR`;",
         "- `DIR/checkpoint.pkl`: the latest checkpoint (`--resume` continues from it); removed "
-        "when the run ends normally.",
+        "when the run ends normally. It carries the identity of the prepared scene (its cache "
+        "key) and of the case's content (`slidesim.run.case_identity`: the validated case, not "
+        "its file's text), and `--resume` refuses a checkpoint whose identity differs: a "
+        "changed value refuses, an edited comment does not.",
         "",
         "## result.h5",
         "",
