@@ -937,6 +937,7 @@ def _weakened_function(sim):
 
     return weakened
 
+
 def case_identity(case) -> str:
     """sha256 of what the case says, not of how its file is written: the canonical JSON of the
     validated case (every field, defaults filled in, paths as written). A checkpoint carries it,

@@ -571,8 +571,8 @@ def _ramp_line_friction(sim, original: dict, ramp_s: float, notify,
     equilibrium without SR's cohesion gives FS = 1.0002) keeps creeping and the ramp dithers
     above the lines' values. Once f has not risen ``CREEP_STALL_PROGRESS`` above its best for
     ``CREEP_STALL_RAMPS`` × ``ramp_s`` (a plateau), or after ``CREEP_RAMP_CAP`` × ``ramp_s`` in
-    all, the ramp stops and returns the hold values: the least sticky μ_s of the last ``ramp_s``, ``CREEP_HOLD_MARGIN`` of the
-    range stickier (the slab then comes to rest, and the lines' cohesion takes up the rest
+    all, the ramp stops and returns the hold values: the least sticky μ_s of the last
+    ``ramp_s``, ``CREEP_HOLD_MARGIN`` of the range stickier (the slab then comes to rest, and the lines' cohesion takes up the rest
     once they are cemented: the slab was cemented at rest at the lowest friction it stood on).
     A stall is also what too few Gauss–Seidel sweeps per step give: the under-solved slab
     creeps at any friction (medium.yaml at two sweeps a step stalls at μ_SR 0.330, at 40 it
