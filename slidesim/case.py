@@ -1279,5 +1279,10 @@ def case_cache_key(case: Case, part: str = "relaxed") -> str:
         content["solver"] = resolved["solver"]
         content["lines"] = resolved["lines"]
         content["interactions"] = resolved["interactions"]
+    return canonical_sha256(content)
+
+
+def canonical_sha256(content: Any) -> str:
+    """sha256 (hex) of the canonical JSON of ``content``: keys sorted, no spaces, ASCII."""
     canonical = json.dumps(content, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
     return hashlib.sha256(canonical.encode("ascii")).hexdigest()

@@ -18,7 +18,6 @@ checkpoint and continues: the final state equals that of an uninterrupted run.
 from __future__ import annotations
 
 import copy
-import hashlib
 import json
 import math
 import os
@@ -31,6 +30,7 @@ from typing import Any, Callable
 import numpy as np
 
 from slidesim import __version__
+from slidesim.case import canonical_sha256
 from slidesim.errors import InputError, SolverDivergedError
 
 CHECKPOINT_NAME = "checkpoint.pkl"
@@ -943,9 +943,7 @@ def case_identity(case) -> str:
     validated case (every field, defaults filled in, paths as written). A checkpoint carries it,
     so that ``--resume`` refuses a case whose content changed but not one whose comments or
     layout did."""
-    content = json.dumps(case.model_dump(mode="json"), sort_keys=True, separators=(",", ":"),
-                         ensure_ascii=True)
-    return hashlib.sha256(content.encode("ascii")).hexdigest()
+    return canonical_sha256(case.model_dump(mode="json"))
 
 
 def scene_from_case(case, cache_dir=None, progress: bool = True,
