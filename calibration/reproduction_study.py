@@ -23,6 +23,8 @@ Groups:
   table51_tight  table 5.1 at the reproduction protocol (n = 1600, tolerance 1e-4), seeds 1–6
   table51_converged  table 5.1 at n = 1600, tolerance 1e-5 (max_sweeps 1000), seeds 1–4
   beta      σ_a = 200 and 50 kN/m at the reproduction protocol, seeds 1–4
+  tolerance_limit  table 5.1 at n = 400, tolerance 1e-4 / 1e-5 / 1e-6 (max_sweeps 1000 / 5000
+            / 5000), seeds 1–2: does c converge as the tolerance goes to zero?
 """
 
 from __future__ import annotations
@@ -296,6 +298,19 @@ def table51_converged(seeds=(1, 2, 3, 4)):
         _samples.clear()
 
 
+TOLERANCE_LADDER = ((1e-4, 1000), (1e-5, 5000), (1e-6, 5000))
+
+
+def tolerance_limit(seeds=(1, 2), ladder=TOLERANCE_LADDER):
+    """Does c converge as the Gauss–Seidel tolerance goes to zero? Table 5.1 on n = 400
+    samples (envelope membrane, p = 0.1–1.6 MN/m) down a ladder of tolerances with caps high
+    enough that the tolerance, not the cap, ends most steps; paired on the same samples."""
+    for seed in seeds:
+        for tol, cap in ladder:
+            biaxial_job("tolerance_limit", f"n400_tol{tol:g}_sweeps{cap}_seed{seed}", 400, seed,
+                        LOW_P, 0.3, 0.1, 1e5, replace(ENVELOPE, tolerance=tol, max_sweeps=cap))
+
+
 def beta(seeds=(1, 2, 3, 4), sigmas=(2e5, 5e4)):
     """A*(σ_a) at the reproduction protocol (σ_a = 100 kN/m is table51_tight): σ_a = 200 and
     50 kN/m at the same pressures p = 0.1–1.6 MN/m, seed by seed (both σ_a on one sample
@@ -312,7 +327,7 @@ GROUPS = {"table51": table51, "sigma_a": sigma_a, "mu_s": mu_s, "shear": shear,
           "protocol_size": protocol_size, "protocol_combined": protocol_combined,
           "membrane": membrane, "mu_s0": mu_s0, "sweeps": sweeps, "sweeps_tight": sweeps_tight,
           "table51_tight": table51_tight, "table51_converged": table51_converged,
-          "beta": beta}
+          "beta": beta, "tolerance_limit": tolerance_limit}
 
 
 if __name__ == "__main__":

@@ -45,6 +45,8 @@ class SolverSettings:
         measure: "mean_impulse_change" (Σ|Δr|/Σ|r| over a sweep, r = (N, T, S/ℓ); default) or
             "sum_normal" (the thesis' relative change of ΣN between sweeps, 2.45).
         symmetric: alternate forward and backward sweeps (still deterministic).
+        relaxation: ω of projected successive over-relaxation, 0 < ω < 2; each local
+            correction is scaled by ω before its projection (1: plain Gauss–Seidel).
         on_nonconvergence: "record" or "raise".
     """
 
@@ -53,6 +55,7 @@ class SolverSettings:
     min_sweeps: int = 2
     measure: str = "mean_impulse_change"
     symmetric: bool = False
+    relaxation: float = 1.0
     on_nonconvergence: str = "record"
 
     def __post_init__(self):
@@ -62,6 +65,9 @@ class SolverSettings:
             raise InputError("solver: need 1 ≤ min_sweeps ≤ max_sweeps")
         if self.measure not in MEASURES:
             raise InputError(f"solver.measure = {self.measure!r}: use one of {sorted(MEASURES)}")
+        if not (0.0 < self.relaxation < 2.0):
+            raise InputError(f"solver.relaxation = {self.relaxation}: must be in (0, 2) "
+                             "(1: plain Gauss–Seidel)")
         if self.on_nonconvergence not in ("record", "raise"):
             raise InputError("solver.on_nonconvergence: use 'record' or 'raise'")
 

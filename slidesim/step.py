@@ -167,7 +167,8 @@ def solve_contacts(sim, v_free, omega_free, line_v_free, line_v_minus):
     nlgs.warm_start(problems, bodies)
     settings = sim.solver
     params = nlgs.SolverParams(settings.tolerance, settings.max_sweeps, settings.min_sweeps,
-                               nlgs.MEASURES[settings.measure], settings.symmetric)
+                               nlgs.MEASURES[settings.measure], settings.symmetric,
+                               settings.relaxation)
     sweeps, residual, converged = nlgs.solve(problems, bodies, params)
     sim.contact_updates += sweeps * int(problems.active.sum())
     if not converged and settings.on_nonconvergence == "raise":

@@ -70,6 +70,7 @@ class SolverParams(NamedTuple):
     min_sweeps: int
     measure: int  # MEAN_IMPULSE_CHANGE or SUM_NORMAL
     symmetric: bool  # alternate forward and backward sweeps
+    relaxation: float  # ω of the projected over-relaxation; 1: plain Gauss–Seidel
 
 
 @njit(cache=True)
@@ -147,7 +148,7 @@ def prepare_local_problems(p, b, v_minus, omega_minus, line_v_minus, gap, bonded
 @njit(cache=True)
 def _sweep(i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min, ut_target,
            w_target, active, inv_mn, inv_mt, inv_mr, v, omega, inv_mass, inv_inertia, r,
-           line_v, line_inv_mass, seg_body, backward):
+           line_v, line_inv_mass, seg_body, backward, relax):
     """One Gauss–Seidel sweep; returns (Σ|Δr|, Σ|r|, ΣN) with r = (N, T, S/ℓ).
 
     Plain arrays and the local solution written out in full: this is the hot loop, and
@@ -156,6 +157,8 @@ def _sweep(i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min,
       N = N_old + m_n (u_min − u_n), projected on N ≥ −N_a            (2.40, 2.70)
       T = T_old + m_t (u_t* − u_t), projected on |T| ≤ μ_s (N + N_a)   (2.41–2.42)
       S = S_old + m_r (w* − w),     projected on |S| ≤ μ_r ℓ (N + N_a) (2.66–2.67)
+    With ``relax`` = ω ≠ 1 each unprojected correction is multiplied by ω before its
+    projection (projected successive over-relaxation; ω = 1 is the exact local solution).
     T is solved after N (N passes through the centres, so it does not change u_t), S after T
     (T changes the spins, hence w).
     """
@@ -188,13 +191,13 @@ def _sweep(i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min,
         un = dvx * nx + dvy * ny
         ut = dvx * ny - dvy * nx + spin
         # normal
-        n_new = n_old + (u_min[c] - un) / inv_mn[c]
+        n_new = n_old + relax * (u_min[c] - un) / inv_mn[c]
         if n_new < -tensile[c]:
             n_new = -tensile[c]
         bound = n_new + tensile[c]
         # tangential (u_t unchanged by the normal impulse)
         t_max = mu_s[c] * bound
-        t_new = t_old + (ut_target[c] - ut) / inv_mt[c]
+        t_new = t_old + relax * (ut_target[c] - ut) / inv_mt[c]
         if t_new > t_max:
             t_new = t_max
         elif t_new < -t_max:
@@ -206,7 +209,7 @@ def _sweep(i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min,
         else:
             w = omega[a] + d_t * r[a] * inv_inertia[a]
         s_max = mu_r[c] * roll_length[c] * bound
-        s_new = s_old + (w_target[c] - w) / inv_mr[c]
+        s_new = s_old + relax * (w_target[c] - w) / inv_mr[c]
         if s_new > s_max:
             s_new = s_max
         elif s_new < -s_max:
@@ -287,7 +290,7 @@ def solve(p, b, params):
             p.i, p.j, p.kind, p.normal, p.impulse, p.mu_s, p.mu_r, p.roll_length, p.tensile,
             p.u_min, p.ut_target, p.w_target, p.active, p.inv_mn, p.inv_mt, p.inv_mr,
             b.v, b.omega, b.inv_mass, b.inv_inertia, b.r, b.line_v, b.line_inv_mass,
-            b.seg_body, backward)
+            b.seg_body, backward, params.relaxation)
         sweeps += 1
         if params.measure == SUM_NORMAL:
             if sum_n != 0.0:

@@ -257,7 +257,8 @@ class EnvelopePressure:
 
 @dataclass
 class BiaxialSettings:
-    """The (reduced) protocol. dt s; tolerance of Gauss–Seidel; v_max m/s (None: from
+    """The (reduced) protocol. dt s; tolerance, max_sweeps, symmetric, relaxation: the
+    Gauss–Seidel settings (:class:`~slidesim.simulation.SolverSettings`); v_max m/s (None: from
     ``inertial_target``, v = I √(p/ρ) · 10 sin 60°, capped so that v dt ≤ ``max_step_travel``);
     ramp_time s; strain_max: stop at this ε1; confine_time s: the pressure-controlled phase
     (the pressure ramps up over its first half); sample_every: steps between recorded points
@@ -276,6 +277,8 @@ class BiaxialSettings:
     dt: float = 5e-3
     tolerance: float = 1e-3
     max_sweeps: int = 200
+    symmetric: bool = False
+    relaxation: float = 1.0
     v_max: float | None = None
     inertial_target: float = 4e-3
     ramp_time: float = 1.0
@@ -362,7 +365,9 @@ def build(sample: Sample, pressure: float, mu_s: float, mu_r: float, sigma_a: fl
     r = sample.r
     sim = Simulation(dt=settings.dt, gravity=None,
                      solver=SolverSettings(tolerance=settings.tolerance,
-                                           max_sweeps=settings.max_sweeps))
+                                           max_sweeps=settings.max_sweeps,
+                                           symmetric=settings.symmetric,
+                                           relaxation=settings.relaxation))
     sim.add_domain("grains", mu_s=mu_s, mu_r=mu_r, sigma_a=sigma_a)
     width = x1 - x0
     pad = 0.5 * width

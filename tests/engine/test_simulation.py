@@ -10,6 +10,7 @@ from slidesim.errors import InputError, SolverDivergedError, SolverNotConvergedE
 from slidesim.interactions import Interaction
 from slidesim.loads.base import DiskForces
 from slidesim.simulation import Simulation, SolverSettings
+from slidesim.state import DISK_DISK
 
 
 def two_disk_sim(sigma_a=1e4, gravity=None, dt=1e-3, **kw):
@@ -237,3 +238,38 @@ def test_walls_stay_effective_after_moving_along_a_periodic_box():
     # at rest under the wall; the impact step leaves the θ-scheme's overlap (1 − θ) Δt u⁻
     assert abs(sim.disks.v[0, 1]) < 1e-9
     assert sim.disks.x[0, 1] <= 9.5 + 0.5 * 5e-3 * 5.0 + 1e-9
+
+
+# ------------------------------------------------------------------------------ over-relaxation
+def column_step(relaxation, height=40):
+    """One step of a column of ``height`` touching unit disks on a floor, from rest, without
+    warm start; returns (sweeps, the normal forces from the bottom contact up)."""
+    sim = Simulation(dt=1e-3, solver=SolverSettings(tolerance=1e-9, max_sweeps=100000,
+                                                    relaxation=relaxation))
+    sim.add_domain("rock", mu_s=0.5)
+    sim.add_line("floor", [(-5.0, 0.0), (5.0, 0.0)])
+    sim.add_disks("rock", x=[(0.0, 1.0 + 2.0 * k) for k in range(height)], r=1.0)
+    stats = sim.run(steps=1)
+    forces = sim.contact_forces()[:, 0]
+    below = np.array([min(sim.contacts.i[c], sim.contacts.j[c])
+                      if sim.contacts.kind[c] == DISK_DISK else -1 for c in range(sim.contacts.n)])
+    return stats.sweeps, forces[np.argsort(below)]
+
+
+def test_over_relaxation_reaches_the_same_static_forces_in_fewer_sweeps():
+    """A column at rest: the contact under disk k carries the weight of the disks above it,
+    (height − k) m g (θ-method impulses over Δt, the tolerance 1e-9 bounds the error).
+    Projected SOR with ω = 1.5 must reach the same forces, in under half the sweeps of plain
+    Gauss–Seidel (for a chain its error decays like a Laplacian's: O(n²) sweeps at ω = 1)."""
+    sweeps_gs, forces_gs = column_step(1.0)
+    sweeps_sor, forces_sor = column_step(1.5)
+    weight = math.pi * 1.0 * 2600.0 * 9.81 * np.arange(40, 0, -1)
+    assert np.allclose(forces_gs, weight, rtol=1e-5)
+    assert np.allclose(forces_sor, weight, rtol=1e-5)
+    assert sweeps_sor < 0.5 * sweeps_gs
+
+
+def test_relaxation_outside_zero_two_is_refused():
+    for bad in (0.0, 2.0, -1.0):
+        with pytest.raises(InputError, match="relaxation"):
+            SolverSettings(relaxation=bad)
