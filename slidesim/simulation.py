@@ -43,7 +43,9 @@ class SolverSettings:
             ``on_nonconvergence == "raise"``.
         min_sweeps: at least this many sweeps.
         measure: "mean_impulse_change" (Σ|Δr|/Σ|r| over a sweep, r = (N, T, S/ℓ); default) or
-            "sum_normal" (the thesis' relative change of ΣN between sweeps, 2.45).
+            "sum_normal" (the thesis' relative change of ΣN between sweeps, 2.45) or
+            "max_velocity_change" (the largest change of a contact's relative velocity in a
+            sweep; ``tolerance`` is then in m/s).
         symmetric: alternate forward and backward sweeps (still deterministic).
         relaxation: ω of projected successive over-relaxation, 0 < ω < 2; each local
             correction is scaled by ω before its projection (1: plain Gauss–Seidel).

@@ -26,7 +26,11 @@ MEAN_IMPULSE_CHANGE = 0
 """Convergence measure: Σ|Δr| / Σ|r| over the contacts in one sweep, with r = (N, T, S/ℓ)."""
 SUM_NORMAL = 1
 """Convergence measure of the thesis (2.45): |ΣN − ΣN⁻| / |ΣN| between two sweeps."""
-MEASURES = {"mean_impulse_change": MEAN_IMPULSE_CHANGE, "sum_normal": SUM_NORMAL}
+MAX_VELOCITY_CHANGE = 2
+"""Convergence measure: the largest change of a contact's relative velocity in one sweep (m/s),
+max over the contacts of |ΔN|/m_n, |ΔT|/m_t and ℓ|ΔS|/m_r; the tolerance is then in m/s."""
+MEASURES = {"mean_impulse_change": MEAN_IMPULSE_CHANGE, "sum_normal": SUM_NORMAL,
+            "max_velocity_change": MAX_VELOCITY_CHANGE}
 """Convergence measures by the name used in SolverSettings and case files."""
 
 
@@ -68,7 +72,7 @@ class SolverParams(NamedTuple):
     tolerance: float
     max_sweeps: int
     min_sweeps: int
-    measure: int  # MEAN_IMPULSE_CHANGE or SUM_NORMAL
+    measure: int  # MEAN_IMPULSE_CHANGE, SUM_NORMAL or MAX_VELOCITY_CHANGE
     symmetric: bool  # alternate forward and backward sweeps
     relaxation: float  # ω of the projected over-relaxation; 1: plain Gauss–Seidel
 
@@ -149,7 +153,8 @@ def prepare_local_problems(p, b, v_minus, omega_minus, line_v_minus, gap, bonded
 def _sweep(i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min, ut_target,
            w_target, active, inv_mn, inv_mt, inv_mr, v, omega, inv_mass, inv_inertia, r,
            line_v, line_inv_mass, seg_body, backward, relax):
-    """One Gauss–Seidel sweep; returns (Σ|Δr|, Σ|r|, ΣN) with r = (N, T, S/ℓ).
+    """One Gauss–Seidel sweep; returns (Σ|Δr|, Σ|r|, ΣN, max |Δu|) with r = (N, T, S/ℓ) and
+    |Δu| the change of a contact's relative velocity its update made (m/s).
 
     Plain arrays and the local solution written out in full: this is the hot loop, and
     passing the NamedTuples to helper functions per contact costs more than the arithmetic.
@@ -166,6 +171,7 @@ def _sweep(i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min,
     change = 0.0
     size = 0.0
     sum_n = 0.0
+    du_max = 0.0
     for k in range(nc):
         c = nc - 1 - k if backward else k
         if not active[c]:
@@ -236,7 +242,10 @@ def _sweep(i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min,
         change += abs(d_n) + abs(d_t) + abs(d_s) / ell
         size += abs(n_new) + abs(t_new) + abs(s_new) / ell
         sum_n += n_new
-    return change, size, sum_n
+        du = max(abs(d_n) * inv_mn[c], abs(d_t) * inv_mt[c], abs(d_s) * inv_mr[c] * ell)
+        if du > du_max:
+            du_max = du
+    return change, size, sum_n, du_max
 
 
 @njit(cache=True)
@@ -286,7 +295,7 @@ def solve(p, b, params):
     previous_sum_n = 0.0
     while not converged and sweeps < params.max_sweeps:
         backward = params.symmetric and (sweeps % 2 == 1)
-        change, size, sum_n = _sweep(
+        change, size, sum_n, du_max = _sweep(
             p.i, p.j, p.kind, p.normal, p.impulse, p.mu_s, p.mu_r, p.roll_length, p.tensile,
             p.u_min, p.ut_target, p.w_target, p.active, p.inv_mn, p.inv_mt, p.inv_mr,
             b.v, b.omega, b.inv_mass, b.inv_inertia, b.r, b.line_v, b.line_inv_mass,
@@ -298,6 +307,8 @@ def solve(p, b, params):
             else:
                 measure = 0.0 if change == 0.0 else np.inf
             previous_sum_n = sum_n
+        elif params.measure == MAX_VELOCITY_CHANGE:
+            measure = du_max
         else:
             if size > 0.0:
                 measure = change / size

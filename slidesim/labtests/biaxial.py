@@ -257,8 +257,10 @@ class EnvelopePressure:
 
 @dataclass
 class BiaxialSettings:
-    """The (reduced) protocol. dt s; tolerance, max_sweeps, symmetric, relaxation: the
-    Gauss–Seidel settings (:class:`~slidesim.simulation.SolverSettings`); v_max m/s (None: from
+    """The (reduced) protocol. dt s; tolerance, max_sweeps, symmetric, relaxation, measure:
+    the Gauss–Seidel settings (:class:`~slidesim.simulation.SolverSettings`; with measure
+    "max_velocity_change" the tolerance is a fraction of the top wall's speed v_max, the same
+    at every pressure); v_max m/s (None: from
     ``inertial_target``, v = I √(p/ρ) · 10 sin 60°, capped so that v dt ≤ ``max_step_travel``);
     ramp_time s; strain_max: stop at this ε1; confine_time s: the pressure-controlled phase
     (the pressure ramps up over its first half); sample_every: steps between recorded points
@@ -279,6 +281,7 @@ class BiaxialSettings:
     max_sweeps: int = 200
     symmetric: bool = False
     relaxation: float = 1.0
+    measure: str = "mean_impulse_change"
     v_max: float | None = None
     inertial_target: float = 4e-3
     ramp_time: float = 1.0
@@ -355,6 +358,15 @@ def _top_y(sim) -> float:
     return float(sim.segments.a[sim.segments.body == sim.line_index("top")][0, 1])
 
 
+def wall_speed(settings: BiaxialSettings, pressure: float) -> float:
+    """The top wall's compression speed v_max (m/s) at ``pressure`` (N/m), for ``settings``
+    already scaled to that pressure."""
+    v_max = settings.v_max if settings.v_max is not None else (
+        settings.inertial_target * math.sqrt(pressure / settings.density) * 10.0
+        * math.sin(math.radians(60)))
+    return min(v_max, settings.max_step_travel / settings.dt)
+
+
 def build(sample: Sample, pressure: float, mu_s: float, mu_r: float, sigma_a: float,
           settings: BiaxialSettings):
     """The Simulation of a biaxial test on ``sample``: membranes, walls, bonds, confinement.
@@ -363,8 +375,11 @@ def build(sample: Sample, pressure: float, mu_s: float, mu_r: float, sigma_a: fl
 
     x0, x1, y0, y1 = sample.box
     r = sample.r
+    tolerance = settings.tolerance
+    if settings.measure == "max_velocity_change":
+        tolerance *= wall_speed(settings, pressure)
     sim = Simulation(dt=settings.dt, gravity=None,
-                     solver=SolverSettings(tolerance=settings.tolerance,
+                     solver=SolverSettings(tolerance=tolerance, measure=settings.measure,
                                            max_sweeps=settings.max_sweeps,
                                            symmetric=settings.symmetric,
                                            relaxation=settings.relaxation))
@@ -428,9 +443,7 @@ def run_biaxial(sample: Sample, pressure: float, mu_s: float, mu_r: float, sigma
     sim.run(duration=s.confine_time)
     H0, L0 = _top_y(sim) - y0, width(sim)
     # 2. compression: the top wall's speed ramps from 0 to v_max in ramp_time
-    v_max = s.v_max if s.v_max is not None else (
-        s.inertial_target * math.sqrt(pressure / s.density) * 10.0 * math.sin(math.radians(60)))
-    v_max = min(v_max, s.max_step_travel / s.dt)
+    v_max = wall_speed(s, pressure)
     t1 = sim.t
     sim.drive_line("top", velocity=lambda t: (0.0, -v_max * min((t - t1) / s.ramp_time, 1.0)))
     rows = [(0.0, H0, L0, pressure * L0)]

@@ -241,11 +241,14 @@ def test_walls_stay_effective_after_moving_along_a_periodic_box():
 
 
 # ------------------------------------------------------------------------------ over-relaxation
-def column_step(relaxation, height=40):
+def column_step(relaxation, height=40, tolerance=1e-9, measure="mean_impulse_change",
+                sims=None):
     """One step of a column of ``height`` touching unit disks on a floor, from rest, without
     warm start; returns (sweeps, the normal forces from the bottom contact up)."""
-    sim = Simulation(dt=1e-3, solver=SolverSettings(tolerance=1e-9, max_sweeps=100000,
-                                                    relaxation=relaxation))
+    sim = Simulation(dt=1e-3, solver=SolverSettings(tolerance=tolerance, max_sweeps=100000,
+                                                    relaxation=relaxation, measure=measure))
+    if sims is not None:
+        sims.append(sim)
     sim.add_domain("rock", mu_s=0.5)
     sim.add_line("floor", [(-5.0, 0.0), (5.0, 0.0)])
     sim.add_disks("rock", x=[(0.0, 1.0 + 2.0 * k) for k in range(height)], r=1.0)
@@ -273,3 +276,18 @@ def test_relaxation_outside_zero_two_is_refused():
     for bad in (0.0, 2.0, -1.0):
         with pytest.raises(InputError, match="relaxation"):
             SolverSettings(relaxation=bad)
+
+
+def test_velocity_measure_bounds_the_velocity_left_by_the_solver():
+    """With measure max_velocity_change the tolerance is a speed (m/s): the column, at rest
+    once solved, keeps velocities of the order of the tolerance, not of g Δt (9.8e-3 m/s),
+    and the tighter tolerance takes more sweeps. Bound: one tolerance per contact of the
+    40-contact chain (measured: 12 tolerances)."""
+    sims = []
+    loose, _ = column_step(1.0, tolerance=1e-6, measure="max_velocity_change", sims=sims)
+    tight, forces = column_step(1.0, tolerance=1e-8, measure="max_velocity_change", sims=sims)
+    for sim, tolerance in zip(sims, (1e-6, 1e-8)):
+        assert np.abs(sim.disks.v).max() < 40 * tolerance
+    assert tight > loose
+    # the forces are off by the velocity error over g Δt: 40 × 1e-8 / 9.81e-3 = 4.1e-5
+    assert np.allclose(forces, math.pi * 2600.0 * 9.81 * np.arange(40, 0, -1), rtol=4.1e-5)
