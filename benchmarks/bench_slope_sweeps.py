@@ -12,7 +12,8 @@ loads, so the convergence measure (Σ|Δr|/Σ|r|) is met after ``min_sweeps`` sw
 load is still unbalanced; the slab then creeps. The tolerance cannot tell (the measure is
 already small), a floor of sweeps can.
 
-Run: ``python benchmarks/bench_slope_sweeps.py [CASE] --min-sweeps 2 40 [--tolerance T]``
+Run: ``python benchmarks/bench_slope_sweeps.py [CASE] --min-sweeps 2 40 [--tolerance T]
+[--convergence MEASURE]``
 (≈ 2–7 min of CPU per value for medium.yaml). Nothing is cached.
 """
 
@@ -27,11 +28,14 @@ from slidesim.scene.prepare import prepare
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def one(case_path: Path, min_sweeps: int, tolerance: float | None) -> dict:
+def one(case_path: Path, min_sweeps: int, tolerance: float | None,
+        convergence: str | None = None) -> dict:
     case = load_case(case_path)
     solver = {"min_sweeps": min_sweeps, "max_sweeps": max(case.solver.max_sweeps, min_sweeps)}
     if tolerance is not None:
         solver["tolerance"] = tolerance
+    if convergence is not None:
+        solver["convergence"] = convergence
     case = case.model_copy(update={"solver": case.solver.model_copy(update=solver)})
     cpu = time.process_time()
     scene = prepare(case, use_cache=False)
@@ -41,6 +45,7 @@ def one(case_path: Path, min_sweeps: int, tolerance: float | None) -> dict:
     return {
         "min_sweeps": min_sweeps,
         "tolerance": case.solver.tolerance,
+        "convergence": case.solver.convergence,
         "cpu_s": round(cpu, 1),
         "stalled_at_mu_s": rel.cemented_at_mu_s,
         "mobilisation": rel.mobilisation.get("equilibrate", rel.mobilisation.get("settle")),
@@ -57,17 +62,20 @@ def main():
     parser.add_argument("case", nargs="?", default=ROOT / "cases/jiufengershan/medium.yaml",
                         type=Path)
     parser.add_argument("--min-sweeps", type=int, nargs="+", default=[2, 40])
-    parser.add_argument("--tolerance", type=float, default=None)
+    parser.add_argument("--tolerance", type=float, default=None,
+                        help="solver tolerance (in m/s with --convergence max_velocity_change)")
+    parser.add_argument("--convergence", default=None,
+                        help="solver convergence measure (default: the case's)")
     parser.add_argument("--json", type=Path, default=None, help="write the rows here too")
     args = parser.parse_args()
     rows = []
     for k in args.min_sweeps:
-        row = one(args.case, k, args.tolerance)
+        row = one(args.case, k, args.tolerance, args.convergence)
         rows.append(row)
         mob = ", ".join(f"{n} {v:.3f}" for n, v in row["mobilisation"].items())
         stall = (", ".join(f"{n} {v:.4f}" for n, v in row["stalled_at_mu_s"].items())
                  or "no stall")
-        print(f"min_sweeps {k:4d}  tol {row['tolerance']:.0e}  CPU {row['cpu_s']:7.1f} s  "
+        print(f"min_sweeps {k:4d}  {row['convergence']} {row['tolerance']:.0e}  CPU {row['cpu_s']:7.1f} s  "
               f"ramp: {stall}  T/(μN'): {mob}  slab bonds broken {row['slab_bonds_broken']}  "
               f"at rest: max v {row['max_velocity_m_s']:.1e} m/s, KE {row['kinetic_energy_j']:.1e} J",
               flush=True)
