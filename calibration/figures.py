@@ -308,6 +308,7 @@ def reproduction_analysis(plt) -> dict:
                    "reproduction": _ci([b[k] for _, b in pairs]),
                    "converged_minus_reproduction": _ci([a[k] - b[k] for a, b in pairs])}
                for k, _, _ in REPRO_KEYS}}
+    out["tolerance_limit"] = tolerance_ladder_analysis()
     # A*(σ_a) at the reproduction protocol: β through the origin over the per-seed values
     be, befail = _load("beta")
     out["beta"] = {"failed": {k: v["failed"][:160] for k, v in befail.items()}}
@@ -391,6 +392,47 @@ def reproduction_analysis(plt) -> dict:
                title="A*(σ_a) at the reproduction protocol")
         ax.legend(fontsize=7)
         _save(fig, "beta_reproduction.png")
+    return out
+
+
+def tolerance_ladder_analysis() -> dict:
+    """The ``tolerance_limit`` group: per rung of the tolerance ladder (n = 400), the values
+    over seeds, the paired change from the rung before, and per seed an Aitken (geometric)
+    extrapolation of c and φ*_P to zero tolerance from three rungs."""
+    entries, failed = _load("tolerance_limit")
+    out: dict = {"failed": {k: v["failed"][:160] for k, v in failed.items()}, "rungs": []}
+    rungs = sorted({(e["tolerance"], e["max_sweeps"]) for e in entries.values()}, reverse=True)
+    by_rung = {rung: {e["seed"]: e for e in entries.values()
+                      if (e["tolerance"], e["max_sweeps"]) == rung} for rung in rungs}
+    seeds = sorted(set.intersection(*(set(v) for v in by_rung.values()))) if rungs else []
+    previous = None
+    for rung in rungs:
+        row = by_rung[rung]
+        tests = [t for seed in seeds for t in row[seed]["tests"]]
+        out["rungs"].append({
+            "tolerance": rung[0], "max_sweeps": rung[1], "seeds": seeds,
+            "cpu_s": _ci([_cpu(row[seed]) for seed in seeds]),
+            "sweeps_mean": float(np.mean([t["sweeps_mean"] for t in tests])) if tests else None,
+            "at_cap_fraction": float(np.mean([t["sweeps_at_cap"] / t["n_steps"]
+                                              for t in tests])) if tests else None,
+            **{k: _ci([row[seed][k] for seed in seeds]) for k, _, _ in REPRO_KEYS},
+            **({f"{k}_change": _ci([row[seed][k] - previous[seed][k] for seed in seeds])
+                for k, _, _ in REPRO_KEYS} if previous is not None else {})})
+        previous = row
+    if len(rungs) >= 3 and seeds:
+        limit = {}
+        for k in ("cohesion_peak_pa", "phi_peak_deg"):
+            per_seed = []
+            for seed in seeds:
+                x0, x1, x2 = (by_rung[rung][seed][k] for rung in rungs[-3:])
+                d1, d2 = x1 - x0, x2 - x1
+                # geometric decay of the change per decade: x∞ = x2 + d2 ρ / (1 − ρ), ρ = d2/d1
+                ratio = d2 / d1 if d1 != 0 else float("nan")
+                per_seed.append(x2 + d2 * ratio / (1 - ratio) if abs(ratio) < 1 else float("nan"))
+            limit[k] = {"per_seed": per_seed, "ratio_per_decade": [
+                (by_rung[rungs[-1]][s][k] - by_rung[rungs[-2]][s][k])
+                / (by_rung[rungs[-2]][s][k] - by_rung[rungs[-3]][s][k]) for s in seeds]}
+        out["extrapolated"] = limit
     return out
 
 
