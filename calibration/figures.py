@@ -422,17 +422,16 @@ def tolerance_ladder_analysis() -> dict:
     if len(rungs) >= 3 and seeds:
         limit = {}
         for k in ("cohesion_peak_pa", "phi_peak_deg"):
-            per_seed = []
+            per_seed, ratios = [], []
             for seed in seeds:
                 x0, x1, x2 = (by_rung[rung][seed][k] for rung in rungs[-3:])
                 d1, d2 = x1 - x0, x2 - x1
                 # geometric decay of the change per decade: x∞ = x2 + d2 ρ / (1 − ρ), ρ = d2/d1
-                ratio = d2 / d1 if d1 != 0 else float("nan")
+                ratio = d2 / d1 if d1 != 0 else float("inf")
+                ratios.append(ratio)
                 # None where the changes do not shrink: no limit can be read from three rungs
                 per_seed.append(x2 + d2 * ratio / (1 - ratio) if abs(ratio) < 1 else None)
-            limit[k] = {"per_seed": per_seed, "ratio_per_decade": [
-                (by_rung[rungs[-1]][s][k] - by_rung[rungs[-2]][s][k])
-                / (by_rung[rungs[-2]][s][k] - by_rung[rungs[-3]][s][k]) for s in seeds]}
+            limit[k] = {"per_seed": per_seed, "ratio_per_decade": ratios}
         out["extrapolated"] = limit
     return out
 
