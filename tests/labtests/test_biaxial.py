@@ -31,3 +31,22 @@ def test_tiny_biaxial_envelope_is_finite(tiny_series):
     for key in ("phi_peak_deg", "phi_res_deg", "cohesion_peak_pa", "cohesion_res_pa",
                 "adhesion_pa", "dilatancy_deg", "inertial_number_max"):
         assert key in s
+
+
+def test_velocity_measure_tolerance_is_a_fraction_of_the_wall_speed():
+    """With measure max_velocity_change the solver's tolerance (m/s) is the protocol's
+    tolerance times the top wall's speed at that pressure; v ∝ √p below the travel cap, so
+    four times the pressure doubles it. The other settings pass through unchanged."""
+    from dataclasses import replace
+
+    from slidesim.labtests.biaxial import build, wall_speed
+
+    sample = make_sample(60, seed=3)
+    settings = BiaxialSettings(measure="max_velocity_change", tolerance=1e-3, relaxation=1.2,
+                               dt_reference_pressure=None, dt=1e-3)
+    low, high = (build(sample, p, 0.3, 0.1, 0.0, settings)[0].solver for p in (1e5, 4e5))
+    assert low.measure == "max_velocity_change" and low.relaxation == 1.2
+    assert math.isclose(low.tolerance, 1e-3 * wall_speed(settings, 1e5), rel_tol=1e-12)
+    assert math.isclose(high.tolerance / low.tolerance, 2.0, rel_tol=1e-12)
+    plain = build(sample, 1e5, 0.3, 0.1, 0.0, replace(settings, measure="mean_impulse_change"))
+    assert plain[0].solver.tolerance == 1e-3
