@@ -24,7 +24,7 @@ Groups:
   table51_converged  table 5.1 at n = 1600, tolerance 1e-5 (max_sweeps 1000), seeds 1–4
   beta      σ_a = 200 and 50 kN/m at the reproduction protocol, seeds 1–4
   tolerance_limit  table 5.1 at n = 400, tolerance 1e-4 / 1e-5 / 1e-6 (max_sweeps 1000 / 5000
-            / 5000), seeds 1–2: does c converge as the tolerance goes to zero?
+            / 5000), seeds 1–3: does c converge as the tolerance goes to zero?
 """
 
 from __future__ import annotations
@@ -301,7 +301,7 @@ def table51_converged(seeds=(1, 2, 3, 4)):
 TOLERANCE_LADDER = ((1e-4, 1000), (1e-5, 5000), (1e-6, 5000))
 
 
-def tolerance_limit(seeds=(1, 2), ladder=TOLERANCE_LADDER):
+def tolerance_limit(seeds=(1, 2, 3), ladder=TOLERANCE_LADDER):
     """Does c converge as the Gauss–Seidel tolerance goes to zero? Table 5.1 on n = 400
     samples (envelope membrane, p = 0.1–1.6 MN/m) down a ladder of tolerances with caps high
     enough that the tolerance, not the cap, ends most steps; paired on the same samples."""
