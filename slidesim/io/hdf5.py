@@ -252,8 +252,10 @@ def registry_markdown() -> str:
         "- `DIR/vtk/`: `result.pvd` and one `frame_NNNNN.vtu` per output frame (disks as points, "
         "contacts as lines), plus `section.vtu` (the lines of the section), for ParaView; the "
         "same files come from `slidesim export-vtk DIR/result.h5 VTKDIR`;",
-        "- `DIR/checkpoint.pkl`: the latest checkpoint (`--resume` continues from it); removed "
-        "when the run ends normally. It carries the identity of the prepared scene (its cache "
+        "- `DIR/checkpoint.pkl`: the latest checkpoint (`--resume` continues from it), written "
+        "every 10 s of simulated time and once more at the end of the run, where it stays (the "
+        "final state; delete it once the run is done: 28 MB for quick.yaml, 234 MB for "
+        "full.yaml). It carries the identity of the prepared scene (its cache "
         "key) and of the case's content (`slidesim.run.case_identity`: the validated case, not "
         "its file's text), and `--resume` refuses a checkpoint whose identity differs: a "
         "changed value refuses, an edited comment does not.",
