@@ -241,14 +241,11 @@ def test_walls_stay_effective_after_moving_along_a_periodic_box():
 
 
 # ------------------------------------------------------------------------------ over-relaxation
-def column_step(relaxation, height=40, tolerance=1e-9, measure="mean_impulse_change",
-                sims=None):
+def column_step(relaxation, height=40, tolerance=1e-9, measure="mean_impulse_change"):
     """One step of a column of ``height`` touching unit disks on a floor, from rest, without
-    warm start; returns (sweeps, the normal forces from the bottom contact up)."""
+    warm start; returns (sweeps, the normal forces from the bottom contact up, the sim)."""
     sim = Simulation(dt=1e-3, solver=SolverSettings(tolerance=tolerance, max_sweeps=100000,
                                                     relaxation=relaxation, measure=measure))
-    if sims is not None:
-        sims.append(sim)
     sim.add_domain("rock", mu_s=0.5)
     sim.add_line("floor", [(-5.0, 0.0), (5.0, 0.0)])
     sim.add_disks("rock", x=[(0.0, 1.0 + 2.0 * k) for k in range(height)], r=1.0)
@@ -256,7 +253,7 @@ def column_step(relaxation, height=40, tolerance=1e-9, measure="mean_impulse_cha
     forces = sim.contact_forces()[:, 0]
     below = np.array([min(sim.contacts.i[c], sim.contacts.j[c])
                       if sim.contacts.kind[c] == DISK_DISK else -1 for c in range(sim.contacts.n)])
-    return stats.sweeps, forces[np.argsort(below)]
+    return stats.sweeps, forces[np.argsort(below)], sim
 
 
 def test_over_relaxation_reaches_the_same_static_forces_in_fewer_sweeps():
@@ -264,8 +261,8 @@ def test_over_relaxation_reaches_the_same_static_forces_in_fewer_sweeps():
     (height − k) m g (θ-method impulses over Δt, the tolerance 1e-9 bounds the error).
     Projected SOR with ω = 1.5 must reach the same forces, in under half the sweeps of plain
     Gauss–Seidel (for a chain its error decays like a Laplacian's: O(n²) sweeps at ω = 1)."""
-    sweeps_gs, forces_gs = column_step(1.0)
-    sweeps_sor, forces_sor = column_step(1.5)
+    sweeps_gs, forces_gs, _ = column_step(1.0)
+    sweeps_sor, forces_sor, _ = column_step(1.5)
     weight = math.pi * 1.0 * 2600.0 * 9.81 * np.arange(40, 0, -1)
     assert np.allclose(forces_gs, weight, rtol=1e-5)
     assert np.allclose(forces_sor, weight, rtol=1e-5)
@@ -283,10 +280,9 @@ def test_velocity_measure_bounds_the_velocity_left_by_the_solver():
     once solved, keeps velocities of the order of the tolerance, not of g Δt (9.8e-3 m/s),
     and the tighter tolerance takes more sweeps. Bound: one tolerance per contact of the
     40-contact chain (measured: 12 tolerances)."""
-    sims = []
-    loose, _ = column_step(1.0, tolerance=1e-6, measure="max_velocity_change", sims=sims)
-    tight, forces = column_step(1.0, tolerance=1e-8, measure="max_velocity_change", sims=sims)
-    for sim, tolerance in zip(sims, (1e-6, 1e-8)):
+    loose, _, loose_sim = column_step(1.0, tolerance=1e-6, measure="max_velocity_change")
+    tight, forces, tight_sim = column_step(1.0, tolerance=1e-8, measure="max_velocity_change")
+    for sim, tolerance in ((loose_sim, 1e-6), (tight_sim, 1e-8)):
         assert np.abs(sim.disks.v).max() < 40 * tolerance
     assert tight > loose
     # the forces are off by the velocity error over g Δt: 40 × 1e-8 / 9.81e-3 = 4.1e-5
