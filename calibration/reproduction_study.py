@@ -25,14 +25,23 @@ Groups:
   beta      σ_a = 200 and 50 kN/m at the reproduction protocol, seeds 1–4
   tolerance_limit  table 5.1 at n = 400, tolerance 1e-4 / 1e-5 / 1e-6 (max_sweeps 1000 / 5000
             / 5000), seeds 1–3: does c converge as the tolerance goes to zero?
+  peak_ladder  the cemented peak alone (tests end at ε1 = 0.005) at n = 1600, seeds 1–4,
+            tolerance 1e-4 / 1e-5 / 1e-5 / 1e-6 (max_sweeps 200 / 1000 / 20000 / 50000)
+  peak_size  the same at n = 400, 800 (seeds 1–4) and 3200 (seeds 1–2), tolerance 1e-5
+            (max_sweeps 20000)
+
+  --seeds 1,3  only these seeds (groups with seeds); processes may share a group
 """
 
 from __future__ import annotations
 
+import fcntl
 import json
+import os
 import sys
 import time
 import warnings
+from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 
@@ -70,7 +79,30 @@ def _load(group: str) -> dict:
 
 def _save(group: str, data: dict) -> None:
     RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / f"{group}.json").write_text(json.dumps(_finite(data), indent=1, allow_nan=False))
+    path = RESULTS / f"{group}.json"
+    tmp = path.with_suffix(f".json.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(_finite(data), indent=1, allow_nan=False))
+    os.replace(tmp, path)  # atomic: a reader never sees half a file
+
+
+@contextmanager
+def _locked(group: str):
+    """Hold ``<group>.json.lock`` while reading, updating and writing the group's file, so
+    that several processes (``--seeds``) can add their series to the same group."""
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    with open(RESULTS / f"{group}.json.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def _store(group: str, name: str, entry: dict) -> None:
+    with _locked(group):
+        data = _load(group)
+        data[name] = entry
+        _save(group, data)
 
 
 def biaxial_job(group: str, name: str, n: int, seed: int, pressures, mu_s, mu_r, sigma_a,
@@ -88,12 +120,11 @@ def biaxial_job(group: str, name: str, n: int, seed: int, pressures, mu_s, mu_r,
             warnings.simplefilter("ignore", RuntimeWarning)
             series = run_series(s, pressures, mu_s, mu_r, sigma_a, settings)
     except Exception as exc:  # noqa: BLE001 — recorded, not hidden: the docs report failed series
-        data = _load(group)
-        data[name] = {"failed": f"{type(exc).__name__}: {exc}", "n": n, "seed": seed,
-                      "mu_s": mu_s, "mu_r": mu_r, "sigma_a_pa": sigma_a}
-        _save(group, data)
+        entry = {"failed": f"{type(exc).__name__}: {exc}", "n": n, "seed": seed,
+                 "mu_s": mu_s, "mu_r": mu_r, "sigma_a_pa": sigma_a}
+        _store(group, name, entry)
         print(f"[{group}] {name}: FAILED {exc}", flush=True)
-        return data[name]
+        return entry
     summary = series.summary()
     summary.update({"n": n, "seed": seed, "pressures_pa": list(pressures), "mu_s": mu_s,
                     "mu_r": mu_r, "sigma_a_pa": sigma_a, "tolerance": settings.tolerance,
@@ -107,13 +138,12 @@ def biaxial_job(group: str, name: str, n: int, seed: int, pressures, mu_s, mu_r,
                     "curves": [{"eps_q": r.eps_q[::2].round(5).tolist(),
                                 "q_over_p": (r.q[::2] / r.pressure).round(4).tolist(),
                                 "eps_p": r.eps_p[::2].round(5).tolist()} for r in series.tests]})
-    data = _load(group)
-    data[name] = json.loads(json.dumps(summary, default=float))
-    _save(group, data)
+    entry = json.loads(json.dumps(summary, default=float))
+    _store(group, name, entry)
     print(f"[{group}] {name}: φ*_P = {summary['phi_peak_deg']:.1f}°, c = "
           f"{summary['cohesion_peak_pa'] / 1e3:.0f} kN/m, φ*_R = {summary['phi_res_deg']:.1f}°, "
           f"{summary['series_wall_time_s']:.0f} s", flush=True)
-    return data[name]
+    return entry
 
 
 def table51():
@@ -322,21 +352,65 @@ def beta(seeds=(1, 2, 3, 4), sigmas=(2e5, 5e4)):
         _samples.clear()
 
 
+# ---- the cemented peak alone (docs/labtests.md, "The cemented peak: a ladder at n = 1600")
+# Every test ends at ε1 = 0.005, past the cemented peak (ε1 ≈ 0.0005–0.0015), at 13 % of the
+# steps of a full test. Runs are deterministic, so up to there a test is step for step the
+# full test: its q_peak is the largest q of the first 0.5 % of strain, the cemented peak
+# (φ*_R and ψ of these series mean nothing).
+PEAK_STRAIN = 0.005
+PEAK_ONLY = replace(ENVELOPE, strain_max=PEAK_STRAIN)
+# (tolerance, max_sweeps): the reproduction protocol's and table51_converged's settings, then
+# caps that the tolerance, not the cap, ends most steps
+PEAK_LADDER = ((1e-4, 200), (1e-5, 1000), (1e-5, 20000), (1e-6, 50000))
+
+
+def peak_ladder(seeds=(1, 2, 3, 4), ladder=PEAK_LADDER):
+    """Does the cemented peak converge with the tolerance at n = 1600? Table 5.1 to
+    ε1 = 0.005 on the samples of table51_tight/table51_converged, down the ladder."""
+    for seed in seeds:
+        for tol, cap in ladder:
+            biaxial_job("peak_ladder", f"n{TIGHT_N}_tol{tol:g}_sweeps{cap}_seed{seed}", TIGHT_N,
+                        seed, LOW_P, 0.3, 0.1, 1e5,
+                        replace(PEAK_ONLY, tolerance=tol, max_sweeps=cap))
+        _samples.clear()
+
+
+def peak_size(seeds=(1, 2, 3, 4), sizes=(400, 800, 3200), tolerance=1e-5, max_sweeps=20000):
+    """The cemented peak against the sample size at a tolerance the ladder shows converged:
+    n = 400, 800 and 3200 (n = 1600 is peak_ladder's), ε1 ≤ 0.005."""
+    for n in sizes:
+        for seed in seeds if n < 3200 else seeds[:2]:
+            biaxial_job("peak_size", f"n{n}_tol{tolerance:g}_sweeps{max_sweeps}_seed{seed}", n,
+                        seed, LOW_P, 0.3, 0.1, 1e5,
+                        replace(PEAK_ONLY, tolerance=tolerance, max_sweeps=max_sweeps))
+            _samples.clear()
+
+
 GROUPS = {"table51": table51, "sigma_a": sigma_a, "mu_s": mu_s, "shear": shear,
           "protocol": protocol, "protocol_solver": protocol_solver,
           "protocol_size": protocol_size, "protocol_combined": protocol_combined,
           "membrane": membrane, "mu_s0": mu_s0, "sweeps": sweeps, "sweeps_tight": sweeps_tight,
           "table51_tight": table51_tight, "table51_converged": table51_converged,
-          "beta": beta, "tolerance_limit": tolerance_limit}
+          "beta": beta, "tolerance_limit": tolerance_limit, "peak_ladder": peak_ladder,
+          "peak_size": peak_size}
 
 
 if __name__ == "__main__":
     args = sys.argv[1:] or list(GROUPS)
+    # --seeds 1,3: run only these seeds of the groups that take seeds (several processes can
+    # share a group: each series is stored under a file lock)
+    seeds = None
+    if "--seeds" in args:
+        i = args.index("--seeds")
+        seeds = tuple(int(v) for v in args[i + 1].split(","))
+        del args[i:i + 2]
     for group in args:
         if group == "--figures":
             sys.path.insert(0, str(Path(__file__).parent.parent))
             from calibration.figures import main as figures
 
             figures()
+        elif seeds is not None:
+            GROUPS[group](seeds=seeds)
         else:
             GROUPS[group]()

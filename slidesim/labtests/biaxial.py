@@ -354,6 +354,24 @@ def running_mean(values: np.ndarray, points: int) -> np.ndarray:
     return (csum[hi] - csum[lo]) / (hi - lo)
 
 
+def find_peak(q: np.ndarray, eps_q: np.ndarray, smooth_points: int,
+              peak_window: float | None = None) -> tuple[int, float]:
+    """The peak of a deviator curve: (index, value N/m) of the largest q of a centred running
+    mean over ``smooth_points`` recorded points (the wall force fluctuates from block to
+    block). Searched over the whole curve, or over ε_q ≤ ``peak_window`` (at least the first
+    four points), but not over the last half window: there the mean has fewer points, its
+    noise is larger and the largest of noisier values is biased high (a test stopped while q
+    still rises would take a spike of its last points for the peak)."""
+    q_smooth = running_mean(q, smooth_points)
+    search = np.ones(len(q), bool) if peak_window is None else (
+        eps_q <= max(peak_window, eps_q[min(3, len(eps_q) - 1)]))
+    half = max(int(smooth_points), 1) // 2
+    if len(q) > 2 * half + 1:
+        search[len(q) - half:] = False
+    ipk = int(np.argmax(np.where(search, q_smooth, -np.inf)))
+    return ipk, float(q_smooth[ipk])
+
+
 def _top_y(sim) -> float:
     return float(sim.segments.a[sim.segments.body == sim.line_index("top")][0, 1])
 
@@ -467,13 +485,7 @@ def run_biaxial(sample: Sample, pressure: float, mu_s: float, mu_r: float, sigma
     sigma_1 = fv / L
     q = sigma_1 - pressure
     eps_q, eps_p = eps_1 - eps_2, eps_1 + eps_2
-    # peak: the largest q of a running mean over ``smooth_points`` recorded points (the wall
-    # force fluctuates from block to block), searched over the whole curve unless a window is set
-    q_smooth = running_mean(q, s.smooth_points)
-    search = np.ones(len(q), bool) if s.peak_window is None else (
-        eps_q <= max(s.peak_window, eps_q[min(3, len(eps_q) - 1)]))
-    ipk = int(np.argmax(np.where(search, q_smooth, -np.inf)))
-    q_peak = float(q_smooth[ipk])
+    ipk, q_peak = find_peak(q, eps_q, s.smooth_points, s.peak_window)
     tail = eps_q >= eps_q[-1] - 0.2 * (eps_q[-1] - eps_q[0])
     q_res = float(np.mean(q[tail]))
     # ψ from the slope of ε_p(ε_q) around the peak

@@ -50,3 +50,22 @@ def test_velocity_measure_tolerance_is_a_fraction_of_the_wall_speed():
     assert math.isclose(high.tolerance / low.tolerance, 2.0, rel_tol=1e-12)
     plain = build(sample, 1e5, 0.3, 0.1, 0.0, replace(settings, measure="mean_impulse_change"))
     assert plain[0].solver.tolerance == 1e-3
+
+
+def test_peak_search_ignores_the_half_window_at_the_curve_end():
+    # a curve still rising when the test stops, whose last point is a spike of the wall force:
+    # the centred mean over the last points has fewer samples, so the spike must not become
+    # the peak; an interior maximum is found where it is
+    from slidesim.labtests.biaxial import find_peak
+
+    eps_q = np.linspace(0.0, 0.01, 60)
+    rising = 1e5 * eps_q / 0.01
+    rising[-1] += 5e4
+    ipk, q_peak = find_peak(rising, eps_q, smooth_points=9)
+    assert ipk == len(eps_q) - 5
+    # a full nine-point window centred there: the line's value plus a ninth of the spike
+    assert q_peak == pytest.approx(1e5 * eps_q[-5] / 0.01 + 5e4 / 9, rel=1e-12)
+    hump = 1e5 * np.exp(-(((eps_q - 0.004) / 0.001) ** 2))
+    ipk, q_peak = find_peak(hump, eps_q, smooth_points=9)
+    assert eps_q[ipk] == pytest.approx(0.004, abs=0.01 / 59)
+    assert q_peak < 1e5  # the running mean flattens the hump
