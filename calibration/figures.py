@@ -193,6 +193,7 @@ def main():
     # ---- protocol: speed against error
     analysis["protocol"] = protocol_analysis(groups.get("low_p", []))
     analysis["reproduction"] = reproduction_analysis(plt)
+    analysis["peak_protocol"] = peak_protocol_analysis(plt)
     (RESULTS / "analysis.json").write_text(json.dumps(analysis, indent=1, default=float))
     print(json.dumps(analysis["reproduction"], indent=1,
                      default=lambda x: round(x, 4) if isinstance(x, float) else str(x))[:12000])
@@ -200,6 +201,7 @@ def main():
                      default=lambda x: round(x, 3))[:6000])
     protocol_table(analysis["protocol"])
     protocol_figure(analysis["protocol"], plt)
+    peak_protocol_table(analysis["peak_protocol"])
 
 
 def _ci(values) -> dict:
@@ -395,13 +397,19 @@ def reproduction_analysis(plt) -> dict:
     return out
 
 
-def tolerance_ladder_analysis() -> dict:
-    """The ``tolerance_limit`` group: per rung of the tolerance ladder (n = 400), the values
-    over seeds, the paired change from the rung before, and per seed an Aitken (geometric)
-    extrapolation of c and φ*_P to zero tolerance from three rungs."""
-    entries, failed = _load("tolerance_limit")
+def tolerance_ladder_analysis(group: str = "tolerance_limit", extrapolate: bool = True,
+                              n: int | None = None) -> dict:
+    """A tolerance ladder (``tolerance_limit``: n = 400; ``peak_ladder``: the cemented peak at
+    n = 1600): per rung (tolerance, max_sweeps; loosest first, then the smaller cap), the
+    values over the seeds every rung has, the paired change from the rung before, and (if
+    ``extrapolate``) per seed an Aitken (geometric) extrapolation of c and φ*_P to zero
+    tolerance from the last three rungs, a decade apart."""
+    entries, failed = _load(group)
+    if n is not None:
+        entries = {k: e for k, e in entries.items() if e["n"] == n}
     out: dict = {"failed": {k: v["failed"][:160] for k, v in failed.items()}, "rungs": []}
-    rungs = sorted({(e["tolerance"], e["max_sweeps"]) for e in entries.values()}, reverse=True)
+    rungs = sorted({(e["tolerance"], e["max_sweeps"]) for e in entries.values()},
+                   key=lambda rung: (-rung[0], rung[1]))
     by_rung = {rung: {e["seed"]: e for e in entries.values()
                       if (e["tolerance"], e["max_sweeps"]) == rung} for rung in rungs}
     seeds = sorted(set.intersection(*(set(v) for v in by_rung.values()))) if rungs else []
@@ -419,7 +427,7 @@ def tolerance_ladder_analysis() -> dict:
             **({f"{k}_change": _ci([row[seed][k] - previous[seed][k] for seed in seeds])
                 for k, _, _ in REPRO_KEYS} if previous is not None else {})})
         previous = row
-    if len(rungs) >= 3 and seeds:
+    if extrapolate and len(rungs) >= 3 and seeds:
         limit = {}
         for k in ("cohesion_peak_pa", "phi_peak_deg"):
             per_seed, ratios = [], []
@@ -651,3 +659,137 @@ def protocol_figure(pa: dict, plt) -> None:
 
 if __name__ == "__main__":
     main()
+
+
+# ---- the cemented peak alone (reproduction_study.py peak_ladder / peak_size / peak_rate)
+PEAK_REFERENCE = (1e-6, 50000)  # (tolerance, max_sweeps) of the n = 1600 reference rung
+PEAK_KEYS = (("phi_peak_deg", 1.0, "φ*_P (°)"), ("cohesion_peak_pa", 1e3, "c (kN/m)"))
+PHI_BUDGET_DEG, C_BUDGET = 1.0, 0.10  # item 6's budget: 1° on φ*_P, 10 % on c
+
+
+def _error_stats(errors) -> dict:
+    e = np.asarray(errors, float)
+    return {"bias": float(e.mean()), "rms": float(np.sqrt(np.mean(e**2))),
+            "max": float(np.max(np.abs(e))), "values": e.tolist()}
+
+
+def peak_protocol_analysis(plt=None) -> dict:
+    """Speed against error of the peak-only protocols (tests to ε1 = 0.005, the cemented
+    peak), against the n = 1600 tolerance-1e-6 rung of ``peak_ladder``. At n = 1600 every
+    variant runs the reference's samples, so its error is paired seed by seed (the protocol's
+    error on that sample); other sizes have other samples, so their error is taken against the
+    reference's mean and includes the sample scatter. The full tests of ``table51_tight`` and
+    ``table51_converged`` (same samples, peak over the whole curve) show what the peak's
+    definition adds. Budget: 1° on φ*_P, 10 % of the reference's c."""
+    ladder, _ = _load("peak_ladder")
+    ref = {e["seed"]: e for e in ladder.values() if e["n"] == 1600
+           and (e["tolerance"], e["max_sweeps"]) == PEAK_REFERENCE}
+    out: dict = {"ladder": tolerance_ladder_analysis("peak_ladder", extrapolate=False, n=1600)}
+    if not ref:
+        return out
+    ref_mean = {k: float(np.mean([e[k] for e in ref.values()])) for k, _, _ in PEAK_KEYS}
+    out["reference"] = {"tolerance": PEAK_REFERENCE[0], "max_sweeps": PEAK_REFERENCE[1],
+                        "seeds": sorted(ref), **{k: _ci([ref[s][k] for s in sorted(ref)])
+                                                 for k, _, _ in PEAK_KEYS},
+                        "cpu_s": _ci([_cpu(ref[s]) for s in sorted(ref)])}
+    budget = {"phi_peak_deg": PHI_BUDGET_DEG,
+              "cohesion_peak_pa": C_BUDGET * ref_mean["cohesion_peak_pa"]}
+    out["budget"] = budget
+    candidates = []  # (label, entries, paired, peak over the whole curve)
+    for (tol, cap) in sorted({(e["tolerance"], e["max_sweeps"]) for e in ladder.values()},
+                             key=lambda rung: (-rung[0], rung[1])):
+        candidates.append((f"n1600 tol{tol:g} sweeps{cap}", [
+            e for e in ladder.values() if e["n"] == 1600
+            and (e["tolerance"], e["max_sweeps"]) == (tol, cap)], True, False))
+    size, _ = _load("peak_size")
+    for n in sorted({e["n"] for e in size.values()}):
+        es = [e for e in size.values() if e["n"] == n]
+        candidates.append((f"n{n} tol{es[0]['tolerance']:g} sweeps{es[0]['max_sweeps']}", es,
+                           False, False))
+    rate, _ = _load("peak_rate")
+    for i_target in sorted({e["inertial_target"] for e in rate.values()}):
+        es = [e for e in rate.values() if e["inertial_target"] == i_target]
+        candidates.append((f"n1600 I{i_target:g} tol{es[0]['tolerance']:g} "
+                           f"sweeps{es[0]['max_sweeps']}", es, True, False))
+    for group, label in (("table51_tight", "full test n1600 tol0.0001 sweeps200"),
+                         ("table51_converged", "full test n1600 tol1e-05 sweeps1000")):
+        es = [e for e in _load(group)[0].values() if e["seed"] in ref]
+        if es:
+            candidates.append((label, es, True, True))
+    rows = []
+    for label, es, paired, full in candidates:
+        es = sorted(es, key=lambda e: e["seed"])
+        if paired:
+            es = [e for e in es if e["seed"] in ref]
+        if not es:
+            continue
+        row = {"protocol": label, "seeds": [e["seed"] for e in es], "paired": paired,
+               "full_test": full, "n": es[0]["n"], "tolerance": es[0]["tolerance"],
+               "max_sweeps": es[0]["max_sweeps"],
+               "inertial_target": es[0].get("inertial_target"),
+               "cpu_s": _ci([_cpu(e) for e in es]),
+               "wall_s": _ci([e["series_wall_time_s"] for e in es]),
+               "sample_cpu_s": _ci([e.get("sample_cpu_time_s", float("nan")) for e in es]),
+               "sweeps_mean": float(np.mean([t["sweeps_mean"] for e in es for t in e["tests"]])),
+               "at_cap_fraction": float(np.mean([t["sweeps_at_cap"] / t["n_steps"]
+                                                 for e in es for t in e["tests"]]))}
+        within = True
+        for k, _, _ in PEAK_KEYS:
+            err = [e[k] - (ref[e["seed"]][k] if paired else ref_mean[k]) for e in es]
+            row[k] = {"values": [e[k] for e in es], "error": _error_stats(err)}
+            # a paired protocol must keep every sample's error within the budget; an unpaired
+            # one its RMS error (which includes the sample scatter)
+            worst = row[k]["error"]["max"] if paired else row[k]["error"]["rms"]
+            within &= worst <= budget[k]
+        row["within_budget"] = bool(within)
+        rows.append(row)
+    out["protocols"] = rows
+    ok = [r for r in rows if r["within_budget"] and not r["full_test"]
+          and r["protocol"] != f"n1600 tol{PEAK_REFERENCE[0]:g} sweeps{PEAK_REFERENCE[1]}"]
+    out["cheapest_within_budget"] = min(ok, key=lambda r: r["cpu_s"]["mean"])["protocol"] if ok \
+        else None
+    if plt is not None and rows:
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+        for ax, (k, scale, lab) in zip(axes, PEAK_KEYS):
+            for i, r in enumerate(rows):
+                x = r["cpu_s"]["mean"]
+                e = np.abs(np.asarray(r[k]["error"]["values"])) / scale
+                marker = "s" if r["full_test"] else ("o" if r["paired"] else "^")
+                ax.plot([x] * len(e), e, marker, color=f"C{i % 10}", ms=4, alpha=0.5)
+                ax.plot(x, r[k]["error"]["rms"] / scale, marker, color=f"C{i % 10}", ms=8,
+                        label=r["protocol"])
+            ax.axhline(budget[k] / scale, color="k", ls="--", lw=0.8, label="budget")
+            ax.set(xscale="log", xlabel="CPU s per 5-pressure series",
+                   ylabel=f"|error| of {lab}", title=f"{lab} against n 1600, tolerance 1e-6")
+        axes[1].legend(fontsize=6, loc="upper right")
+        fig.suptitle("the cemented peak (tests to ε1 = 0.005); large marker: RMS over seeds; "
+                     "o paired, ^ other samples, s full test", fontsize=9)
+        _save(fig, "peak_protocol_speed_error.png")
+    return out
+
+
+def peak_protocol_table(pa: dict) -> None:
+    """Print the peak-protocol table (docs/labtests.md) from :func:`peak_protocol_analysis`."""
+    if "protocols" not in pa:
+        return
+    ref = pa["reference"]
+    print(f"reference: n 1600, tolerance {ref['tolerance']:g}, seeds {ref['seeds']}: φ*_P "
+          f"{ref['phi_peak_deg']['mean']:.2f} ± {ref['phi_peak_deg']['ci95']:.2f}°, c "
+          f"{ref['cohesion_peak_pa']['mean'] / 1e3:.1f} ± "
+          f"{ref['cohesion_peak_pa']['ci95'] / 1e3:.1f} kN/m")
+    print("| protocol (seeds) | CPU s / series | wall s | sweeps / step | at the cap | φ*_P per "
+          "seed (°) | φ*_P error: bias / RMS / max (°) | c per seed (kN/m) | c error: bias / "
+          "RMS / max (kN/m) | within 1° and 10 % |")
+    print("| --- " * 10 + "|")
+    for r in pa["protocols"]:
+        phi, c = r["phi_peak_deg"], r["cohesion_peak_pa"]
+        pe, ce = phi["error"], c["error"]
+        print(f"| {r['protocol']} ({', '.join(map(str, r['seeds']))}) | "
+              f"{r['cpu_s']['mean']:.0f} | {r['wall_s']['mean']:.0f} | {r['sweeps_mean']:.0f} | "
+              f"{100 * r['at_cap_fraction']:.0f} % | "
+              f"{', '.join(f'{v:.2f}' for v in phi['values'])} | "
+              f"{pe['bias']:+.2f} / {pe['rms']:.2f} / {pe['max']:.2f} | "
+              f"{', '.join(f'{v / 1e3:.1f}' for v in c['values'])} | "
+              f"{ce['bias'] / 1e3:+.1f} / {ce['rms'] / 1e3:.1f} / {ce['max'] / 1e3:.1f} | "
+              f"{'yes' if r['within_budget'] else 'no'} |")
+    print("cheapest within the budget:", pa["cheapest_within_budget"])

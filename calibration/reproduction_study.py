@@ -29,6 +29,7 @@ Groups:
             tolerance 1e-4 / 1e-5 / 1e-5 / 1e-6 (max_sweeps 200 / 1000 / 20000 / 50000)
   peak_size  the same at n = 400, 800 (seeds 1–4) and 3200 (seeds 1–2), tolerance 1e-5
             (max_sweeps 20000)
+  peak_rate  the same at n = 1600 with inertial number 2e-3 and 8e-3, seeds 1–2
 
   --seeds 1,3  only these seeds (groups with seeds); processes may share a group
 """
@@ -386,13 +387,25 @@ def peak_size(seeds=(1, 2, 3, 4), sizes=(400, 800, 3200), tolerance=1e-5, max_sw
             _samples.clear()
 
 
+def peak_rate(seeds=(1, 2), rates=(2e-3, 8e-3), tolerance=1e-5, max_sweeps=20000):
+    """The cemented peak against the loading rate: inertial number 2e-3 and 8e-3 (4e-3 is
+    peak_ladder's) at n = 1600, ε1 ≤ 0.005, on the peak_ladder samples."""
+    for seed in seeds:
+        for rate in rates:
+            biaxial_job("peak_rate", f"n{TIGHT_N}_I{rate:g}_tol{tolerance:g}_sweeps{max_sweeps}"
+                        f"_seed{seed}", TIGHT_N, seed, LOW_P, 0.3, 0.1, 1e5,
+                        replace(PEAK_ONLY, tolerance=tolerance, max_sweeps=max_sweeps,
+                                inertial_target=rate))
+        _samples.clear()
+
+
 GROUPS = {"table51": table51, "sigma_a": sigma_a, "mu_s": mu_s, "shear": shear,
           "protocol": protocol, "protocol_solver": protocol_solver,
           "protocol_size": protocol_size, "protocol_combined": protocol_combined,
           "membrane": membrane, "mu_s0": mu_s0, "sweeps": sweeps, "sweeps_tight": sweeps_tight,
           "table51_tight": table51_tight, "table51_converged": table51_converged,
           "beta": beta, "tolerance_limit": tolerance_limit, "peak_ladder": peak_ladder,
-          "peak_size": peak_size}
+          "peak_size": peak_size, "peak_rate": peak_rate}
 
 
 if __name__ == "__main__":

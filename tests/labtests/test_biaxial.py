@@ -1,4 +1,5 @@
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -69,3 +70,25 @@ def test_peak_search_ignores_the_half_window_at_the_curve_end():
     ipk, q_peak = find_peak(hump, eps_q, smooth_points=9)
     assert eps_q[ipk] == pytest.approx(0.004, abs=0.01 / 59)
     assert q_peak < 1e5  # the running mean flattens the hump
+
+
+def test_a_test_stopped_early_is_the_full_test_up_to_there():
+    # the peak-only protocol (calibration/reproduction_study.py PEAK_ONLY) stops at ε1 = 0.005:
+    # runs are deterministic, so its curve is the first part of the full test's, point for
+    # point, and its q_peak is the full test's wherever the full peak is in that part
+    from slidesim.labtests.biaxial import run_biaxial
+
+    sample = make_sample(100, seed=4)
+    # a converged solver (tolerance 1e-5): the cemented peak comes first (docs/labtests.md)
+    full = BiaxialSettings(strain_max=0.02, confine_time=0.3, ramp_time=0.3, tolerance=1e-5,
+                           max_sweeps=3000, sample_every=2)
+    short = replace(full, strain_max=0.005)
+    a = run_biaxial(sample, 1e5, 0.3, 0.1, 4e5, full)
+    b = run_biaxial(sample, 1e5, 0.3, 0.1, 4e5, short)
+    k = len(b.q)
+    assert 10 < k < len(a.q)
+    np.testing.assert_array_equal(b.q, a.q[:k])
+    np.testing.assert_array_equal(b.eps_q, a.eps_q[:k])
+    # a strong cement at low pressure: the full test's peak is the early, cemented one
+    assert a.eps_1[np.argmin(np.abs(a.eps_q - a.eps_q_peak))] < 0.004
+    assert b.q_peak == a.q_peak
