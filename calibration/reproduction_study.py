@@ -380,7 +380,7 @@ def peak_size(seeds=(1, 2, 3, 4), sizes=(400, 800, 3200), tolerance=1e-5, max_sw
     """The cemented peak against the sample size at a tolerance the ladder shows converged:
     n = 400, 800 and 3200 (n = 1600 is peak_ladder's), ε1 ≤ 0.005."""
     for n in sizes:
-        for seed in seeds if n < 3200 else seeds[:2]:
+        for seed in seeds if n < 3200 else [s for s in seeds if s <= 2]:
             biaxial_job("peak_size", f"n{n}_tol{tolerance:g}_sweeps{max_sweeps}_seed{seed}", n,
                         seed, LOW_P, 0.3, 0.1, 1e5,
                         replace(PEAK_ONLY, tolerance=tolerance, max_sweeps=max_sweeps))

@@ -57,13 +57,16 @@ def _pm(value, ci, scale=1.0, spec=".1f") -> str:
               show_default=True, help="stop each test at this axial strain ε1")
 @click.option("--tolerance", type=click.FloatRange(min=0, min_open=True), default=1e-3,
               show_default=True, help="Gauss–Seidel tolerance")
+@click.option("--max-sweeps", type=click.IntRange(min=1), default=200, show_default=True,
+              help="Gauss–Seidel sweeps a step at most (a tight tolerance needs thousands: "
+              "docs/labtests.md, \"The cemented peak\")")
 @click.option("--membrane", type=click.Choice(["envelope", "column"]), default="envelope",
               show_default=True, help="confinement: pressure on the sample's outer surface "
               "(envelope) or the thesis' column of membrane disks (docs/labtests.md)")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True)
 @click.option("--json", "as_json", is_flag=True, help="print the summary as one JSON object")
 def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, strain_max,
-                    tolerance, membrane, out_dir, as_json):
+                    tolerance, max_sweeps, membrane, out_dir, as_json):
     """Biaxial test series → φ*_P, φ*_R, c, A*, ψ with curves and Mohr circles (SPEC §5)."""
     from pathlib import Path
 
@@ -82,7 +85,7 @@ def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, st
     start = time.perf_counter()
     try:
         settings = BiaxialSettings(dt=dt, strain_max=strain_max, tolerance=tolerance,
-                                   membrane=membrane)
+                                   max_sweeps=max_sweeps, membrane=membrane)
 
         def progress(r):
             if not as_json:
@@ -103,7 +106,8 @@ def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, st
             target = Path(out_dir) / f"seed{k}" if len(seed_list) > 1 else Path(out_dir)
             summaries.append(write_outputs(series, target, {
                 "mu_s": mu_s, "mu_r": mu_r, "sigma_a_pa": sigma_a, "pressures_pa": p, "seed": k,
-                "dt_s": dt, "tolerance": tolerance, "strain_max": strain_max}))
+                "dt_s": dt, "tolerance": tolerance, "max_sweeps": max_sweeps,
+                "strain_max": strain_max}))
         summary = dict(summaries[0])
         if len(seed_list) > 1:
             avg = average_over_seeds(summaries)

@@ -30,9 +30,16 @@ def test_biaxial_cli_membrane_option(tmp_path):
     out = tmp_path / "column"
     res = CliRunner().invoke(biaxial_command, [
         "--mu-s", "0.3", "--mu-r", "0.1", "--sigma-a", "1e5", "--pressures", "1e6,2e6",
-        "--n", "60", "--strain-max", "0.01", "--membrane", "column", "--out", str(out)])
+        "--n", "60", "--strain-max", "0.01", "--membrane", "column", "--max-sweeps", "150",
+        "--out", str(out)])
     assert res.exit_code == 0, res.output
-    assert "column" in (out / "summary.json").read_text()
+    summary = json.loads((out / "summary.json").read_text())
+    assert "column" in json.dumps(summary)
+    assert summary["max_sweeps"] == 150
+    no_sweeps = CliRunner().invoke(biaxial_command, [
+        "--mu-s", "0.3", "--mu-r", "0.1", "--sigma-a", "1e5", "--max-sweeps", "0",
+        "--out", str(tmp_path / "y")])
+    assert no_sweeps.exit_code == 2 and "--max-sweeps" in no_sweeps.output
     bad = CliRunner().invoke(biaxial_command, [
         "--mu-s", "0.3", "--mu-r", "0.1", "--sigma-a", "1e5", "--membrane", "rubber",
         "--out", str(tmp_path / "x")])
