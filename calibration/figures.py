@@ -673,18 +673,65 @@ def _error_stats(errors) -> dict:
             "max": float(np.max(np.abs(e))), "values": e.tolist()}
 
 
+def _settings_key(e: dict) -> tuple:
+    return (e["n"], e["tolerance"], e["max_sweeps"], e.get("inertial_target", 4e-3))
+
+
+def _protocol_row(label: str, factor: str, es: list[dict], against: str, ref: dict | None,
+                  ref_mean: dict, budget: dict, full: bool = False) -> dict:
+    """Cost and error of one protocol. ``ref``: per-seed reference entries (paired errors, the
+    protocol's error on each sample: within budget if the largest is); None: unpaired errors
+    against ``ref_mean`` (other samples: within budget if the RMS is, sample scatter
+    included)."""
+    es = sorted(es, key=lambda e: e["seed"])
+    if ref is not None:
+        es = [e for e in es if e["seed"] in ref]
+    row = {"protocol": label, "factor": factor, "against": against,
+           "seeds": [e["seed"] for e in es], "paired": ref is not None, "full_test": full,
+           "n": es[0]["n"], "tolerance": es[0]["tolerance"], "max_sweeps": es[0]["max_sweeps"],
+           "inertial_target": es[0].get("inertial_target"),
+           "cpu_s": _ci([_cpu(e) for e in es]),
+           "wall_s": _ci([e["series_wall_time_s"] for e in es]),
+           "sample_cpu_s": _ci([e.get("sample_cpu_time_s", float("nan")) for e in es]),
+           "sweeps_mean": float(np.mean([t["sweeps_mean"] for e in es for t in e["tests"]])),
+           "at_cap_fraction": float(np.mean([t["sweeps_at_cap"] / t["n_steps"]
+                                             for e in es for t in e["tests"]]))}
+    within = True
+    for k, _, _ in PEAK_KEYS:
+        err = [e[k] - (ref[e["seed"]][k] if ref is not None else ref_mean[k]) for e in es]
+        row[k] = {"values": [e[k] for e in es], "error": _error_stats(err)}
+        worst = row[k]["error"]["max"] if ref is not None else row[k]["error"]["rms"]
+        within &= worst <= budget[k]
+    row["within_budget"] = bool(within)
+    return row
+
+
 def peak_protocol_analysis(plt=None) -> dict:
-    """Speed against error of the peak-only protocols (tests to ε1 = 0.005, the cemented
-    peak), against the n = 1600 tolerance-1e-6 rung of ``peak_ladder``. At n = 1600 every
-    variant runs the reference's samples, so its error is paired seed by seed (the protocol's
-    error on that sample); other sizes have other samples, so their error is taken against the
-    reference's mean and includes the sample scatter. The full tests of ``table51_tight`` and
-    ``table51_converged`` (same samples, peak over the whole curve) show what the peak's
-    definition adds. Budget: 1° on φ*_P, 10 % of the reference's c."""
+    """Speed against error of the peak-only protocols (tests to ε1 = 0.005: the cemented
+    peak), one factor at a time, with the budget of item 6 (1° on φ*_P, 10 % of the
+    reference's c):
+
+    - solver: each rung of ``peak_ladder`` at n = 1600, paired seed by seed with the 1e-6 rung
+      (the same samples: the error the tolerance makes on each sample);
+    - sample size: ``peak_size`` (n = 400, 800, 3200; other samples) against the mean over the
+      seeds of the n = 1600 rung with the same solver settings, so unpaired, sample scatter
+      included;
+    - loading rate: ``peak_rate`` (I = 2e-3, 8e-3) paired with the I = 4e-3 rung of the same
+      settings on the same samples;
+    - the peak's definition: the full tests of ``table51_tight`` / ``table51_converged`` (the
+      whole curve searched) paired with the peak-only rung of the same settings, and with the
+      reference."""
     ladder, _ = _load("peak_ladder")
-    ref = {e["seed"]: e for e in ladder.values() if e["n"] == 1600
-           and (e["tolerance"], e["max_sweeps"]) == PEAK_REFERENCE}
+    size, _ = _load("peak_size")
+    rate, _ = _load("peak_rate")
+    runs = list(ladder.values())
     out: dict = {"ladder": tolerance_ladder_analysis("peak_ladder", extrapolate=False, n=1600)}
+
+    def by_settings(entries, key):
+        return {e["seed"]: e for e in entries if _settings_key(e) == key}
+
+    ref_key = (1600, *PEAK_REFERENCE, 4e-3)
+    ref = by_settings(runs, ref_key)
     if not ref:
         return out
     ref_mean = {k: float(np.mean([e[k] for e in ref.values()])) for k, _, _ in PEAK_KEYS}
@@ -695,75 +742,70 @@ def peak_protocol_analysis(plt=None) -> dict:
     budget = {"phi_peak_deg": PHI_BUDGET_DEG,
               "cohesion_peak_pa": C_BUDGET * ref_mean["cohesion_peak_pa"]}
     out["budget"] = budget
-    candidates = []  # (label, entries, paired, peak over the whole curve)
-    for (tol, cap) in sorted({(e["tolerance"], e["max_sweeps"]) for e in ladder.values()},
-                             key=lambda rung: (-rung[0], rung[1])):
-        candidates.append((f"n1600 tol{tol:g} sweeps{cap}", [
-            e for e in ladder.values() if e["n"] == 1600
-            and (e["tolerance"], e["max_sweeps"]) == (tol, cap)], True, False))
-    size, _ = _load("peak_size")
-    for n in sorted({e["n"] for e in size.values()}):
-        es = [e for e in size.values() if e["n"] == n]
-        candidates.append((f"n{n} tol{es[0]['tolerance']:g} sweeps{es[0]['max_sweeps']}", es,
-                           False, False))
-    rate, _ = _load("peak_rate")
-    for i_target in sorted({e["inertial_target"] for e in rate.values()}):
-        es = [e for e in rate.values() if e["inertial_target"] == i_target]
-        candidates.append((f"n1600 I{i_target:g} tol{es[0]['tolerance']:g} "
-                           f"sweeps{es[0]['max_sweeps']}", es, True, False))
-    for group, label in (("table51_tight", "full test n1600 tol0.0001 sweeps200"),
-                         ("table51_converged", "full test n1600 tol1e-05 sweeps1000")):
-        es = [e for e in _load(group)[0].values() if e["seed"] in ref]
-        if es:
-            candidates.append((label, es, True, True))
     rows = []
-    for label, es, paired, full in candidates:
-        es = sorted(es, key=lambda e: e["seed"])
-        if paired:
-            es = [e for e in es if e["seed"] in ref]
-        if not es:
+    rungs = sorted({(e["tolerance"], e["max_sweeps"]) for e in runs if e["n"] == 1600},
+                   key=lambda rung: (-rung[0], rung[1]))
+    for tol, cap in rungs:
+        es = list(by_settings(runs, (1600, tol, cap, 4e-3)).values())
+        rows.append(_protocol_row(f"n1600 tol{tol:g} sweeps{cap}", "solver", es,
+                                  f"n1600 tol{PEAK_REFERENCE[0]:g} (paired)", ref, ref_mean,
+                                  budget))
+        # every seed of the rung, for the size rows' reference
+        if (tol, cap) != PEAK_REFERENCE:
+            rows[-1]["all_seeds"] = {k: _ci([e[k] for e in sorted(es, key=lambda e: e["seed"])])
+                                     for k, _, _ in PEAK_KEYS}
+    for key in sorted({_settings_key(e) for e in size.values()}):
+        n, tol, cap, _ = key
+        base = list(by_settings(runs, (1600, tol, cap, 4e-3)).values())
+        if not base:
             continue
-        row = {"protocol": label, "seeds": [e["seed"] for e in es], "paired": paired,
-               "full_test": full, "n": es[0]["n"], "tolerance": es[0]["tolerance"],
-               "max_sweeps": es[0]["max_sweeps"],
-               "inertial_target": es[0].get("inertial_target"),
-               "cpu_s": _ci([_cpu(e) for e in es]),
-               "wall_s": _ci([e["series_wall_time_s"] for e in es]),
-               "sample_cpu_s": _ci([e.get("sample_cpu_time_s", float("nan")) for e in es]),
-               "sweeps_mean": float(np.mean([t["sweeps_mean"] for e in es for t in e["tests"]])),
-               "at_cap_fraction": float(np.mean([t["sweeps_at_cap"] / t["n_steps"]
-                                                 for e in es for t in e["tests"]]))}
-        within = True
-        for k, _, _ in PEAK_KEYS:
-            err = [e[k] - (ref[e["seed"]][k] if paired else ref_mean[k]) for e in es]
-            row[k] = {"values": [e[k] for e in es], "error": _error_stats(err)}
-            # a paired protocol must keep every sample's error within the budget; an unpaired
-            # one its RMS error (which includes the sample scatter)
-            worst = row[k]["error"]["max"] if paired else row[k]["error"]["rms"]
-            within &= worst <= budget[k]
-        row["within_budget"] = bool(within)
-        rows.append(row)
+        base_mean = {k: float(np.mean([e[k] for e in base])) for k, _, _ in PEAK_KEYS}
+        rows.append(_protocol_row(f"n{n} tol{tol:g} sweeps{cap}", "size",
+                                  list(by_settings(size.values(), key).values()),
+                                  f"n1600 tol{tol:g} sweeps{cap}, mean of {len(base)} seeds",
+                                  None, base_mean, budget))
+    for key in sorted({_settings_key(e) for e in rate.values()}):
+        n, tol, cap, i_target = key
+        base = by_settings(runs, (n, tol, cap, 4e-3))
+        if base:
+            rows.append(_protocol_row(f"n{n} I{i_target:g} tol{tol:g} sweeps{cap}", "rate",
+                                      list(by_settings(rate.values(), key).values()),
+                                      f"I 0.004, n{n} tol{tol:g} sweeps{cap} (paired)", base,
+                                      ref_mean, budget))
+    for group in ("table51_tight", "table51_converged"):
+        full = list(_load(group)[0].values())
+        if not full:
+            continue
+        n, tol, cap, _ = _settings_key(full[0])
+        label = f"full test n{n} tol{tol:g} sweeps{cap}"
+        base = by_settings(runs, (n, tol, cap, 4e-3))
+        if base:
+            rows.append(_protocol_row(label, "definition", full, f"peak-only n{n} tol{tol:g} "
+                                      f"sweeps{cap} (paired)", base, ref_mean, budget, True))
+        rows.append(_protocol_row(label, "definition and solver", full,
+                                  f"n1600 tol{PEAK_REFERENCE[0]:g} (paired)", ref, ref_mean,
+                                  budget, True))
     out["protocols"] = rows
-    ok = [r for r in rows if r["within_budget"] and not r["full_test"]
-          and r["protocol"] != f"n1600 tol{PEAK_REFERENCE[0]:g} sweeps{PEAK_REFERENCE[1]}"]
-    out["cheapest_within_budget"] = min(ok, key=lambda r: r["cpu_s"]["mean"])["protocol"] if ok \
-        else None
+    solver_ok = [r for r in rows if r["factor"] == "solver" and r["within_budget"]
+                 and (r["tolerance"], r["max_sweeps"]) != PEAK_REFERENCE]
+    out["cheapest_solver_within_budget"] = (min(solver_ok, key=lambda r: r["cpu_s"]["mean"])
+                                            ["protocol"] if solver_ok else None)
     if plt is not None and rows:
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+        fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
         for ax, (k, scale, lab) in zip(axes, PEAK_KEYS):
             for i, r in enumerate(rows):
                 x = r["cpu_s"]["mean"]
                 e = np.abs(np.asarray(r[k]["error"]["values"])) / scale
-                marker = "s" if r["full_test"] else ("o" if r["paired"] else "^")
-                ax.plot([x] * len(e), e, marker, color=f"C{i % 10}", ms=4, alpha=0.5)
+                marker = {"solver": "o", "size": "^", "rate": "v", "definition": "s",
+                          "definition and solver": "D"}[r["factor"]]
+                ax.plot([x] * len(e), e, marker, color=f"C{i % 10}", ms=4, alpha=0.45)
                 ax.plot(x, r[k]["error"]["rms"] / scale, marker, color=f"C{i % 10}", ms=8,
-                        label=r["protocol"])
+                        label=f"{r['protocol']} vs {r['against']}")
             ax.axhline(budget[k] / scale, color="k", ls="--", lw=0.8, label="budget")
-            ax.set(xscale="log", xlabel="CPU s per 5-pressure series",
-                   ylabel=f"|error| of {lab}", title=f"{lab} against n 1600, tolerance 1e-6")
-        axes[1].legend(fontsize=6, loc="upper right")
-        fig.suptitle("the cemented peak (tests to ε1 = 0.005); large marker: RMS over seeds; "
-                     "o paired, ^ other samples, s full test", fontsize=9)
+            ax.set(xscale="log", xlabel="CPU s per 5-pressure series", ylabel=f"|error| of {lab}")
+        axes[1].legend(fontsize=5.5, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+        fig.suptitle("the cemented peak (tests to ε1 = 0.005), one factor at a time; large "
+                     "marker: RMS over seeds, small: each seed", fontsize=9)
         _save(fig, "peak_protocol_speed_error.png")
     return out
 
@@ -776,20 +818,26 @@ def peak_protocol_table(pa: dict) -> None:
     print(f"reference: n 1600, tolerance {ref['tolerance']:g}, seeds {ref['seeds']}: φ*_P "
           f"{ref['phi_peak_deg']['mean']:.2f} ± {ref['phi_peak_deg']['ci95']:.2f}°, c "
           f"{ref['cohesion_peak_pa']['mean'] / 1e3:.1f} ± "
-          f"{ref['cohesion_peak_pa']['ci95'] / 1e3:.1f} kN/m")
-    print("| protocol (seeds) | CPU s / series | wall s | sweeps / step | at the cap | φ*_P per "
-          "seed (°) | φ*_P error: bias / RMS / max (°) | c per seed (kN/m) | c error: bias / "
-          "RMS / max (kN/m) | within 1° and 10 % |")
-    print("| --- " * 10 + "|")
+          f"{ref['cohesion_peak_pa']['ci95'] / 1e3:.1f} kN/m, CPU {ref['cpu_s']['mean']:.0f} s")
+    print("| factor | protocol (seeds) | against | CPU s / series | wall s | sweeps / step | "
+          "at the cap | φ*_P per seed (°) | φ*_P error: bias / RMS / max (°) | c per seed "
+          "(kN/m) | c error: bias / RMS / max (kN/m) | within 1° and 10 % |")
+    print("| --- " * 12 + "|")
     for r in pa["protocols"]:
         phi, c = r["phi_peak_deg"], r["cohesion_peak_pa"]
         pe, ce = phi["error"], c["error"]
-        print(f"| {r['protocol']} ({', '.join(map(str, r['seeds']))}) | "
-              f"{r['cpu_s']['mean']:.0f} | {r['wall_s']['mean']:.0f} | {r['sweeps_mean']:.0f} | "
-              f"{100 * r['at_cap_fraction']:.0f} % | "
+        print(f"| {r['factor']} | {r['protocol']} ({', '.join(map(str, r['seeds']))}) | "
+              f"{r['against']} | {r['cpu_s']['mean']:.0f} | {r['wall_s']['mean']:.0f} | "
+              f"{r['sweeps_mean']:.0f} | {100 * r['at_cap_fraction']:.0f} % | "
               f"{', '.join(f'{v:.2f}' for v in phi['values'])} | "
               f"{pe['bias']:+.2f} / {pe['rms']:.2f} / {pe['max']:.2f} | "
               f"{', '.join(f'{v / 1e3:.1f}' for v in c['values'])} | "
               f"{ce['bias'] / 1e3:+.1f} / {ce['rms'] / 1e3:.1f} / {ce['max'] / 1e3:.1f} | "
               f"{'yes' if r['within_budget'] else 'no'} |")
-    print("cheapest within the budget:", pa["cheapest_within_budget"])
+        if "all_seeds" in r:
+            a = r["all_seeds"]
+            print(f"|  | (all seeds of this rung: φ*_P {a['phi_peak_deg']['mean']:.2f} ± "
+                  f"{a['phi_peak_deg']['ci95']:.2f}°, c {a['cohesion_peak_pa']['mean'] / 1e3:.1f}"
+                  f" ± {a['cohesion_peak_pa']['ci95'] / 1e3:.1f} kN/m, "
+                  f"{a['cohesion_peak_pa']['n']} seeds) |" + " |" * 10)
+    print("cheapest solver setting within the budget:", pa["cheapest_solver_within_budget"])

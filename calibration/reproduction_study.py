@@ -27,6 +27,7 @@ Groups:
             / 5000), seeds 1–3: does c converge as the tolerance goes to zero?
   peak_ladder  the cemented peak alone (tests end at ε1 = 0.005) at n = 1600, seeds 1–4,
             tolerance 1e-4 / 1e-5 / 1e-5 / 1e-6 (max_sweeps 200 / 1000 / 20000 / 50000)
+  peak_ladder_loose  the ladder without the 1e-6 rung, seeds 3–4
   peak_size  the same at n = 400, 800 (seeds 1–4) and 3200 (seeds 1–2), tolerance 1e-5
             (max_sweeps 20000)
   peak_rate  the same at n = 1600 with inertial number 2e-3 and 8e-3, seeds 1–2
@@ -376,6 +377,12 @@ def peak_ladder(seeds=(1, 2, 3, 4), ladder=PEAK_LADDER):
         _samples.clear()
 
 
+def peak_ladder_loose(seeds=(3, 4)):
+    """The ladder without its 1e-6 rung (≈ 50 min of CPU per series at n = 1600): more seeds
+    for the rungs that the 1e-6 rung of seeds 1–2 measures."""
+    peak_ladder(seeds, PEAK_LADDER[:-1])
+
+
 def peak_size(seeds=(1, 2, 3, 4), sizes=(400, 800, 3200), tolerance=1e-5, max_sweeps=20000):
     """The cemented peak against the sample size at a tolerance the ladder shows converged:
     n = 400, 800 and 3200 (n = 1600 is peak_ladder's), ε1 ≤ 0.005."""
@@ -405,7 +412,8 @@ GROUPS = {"table51": table51, "sigma_a": sigma_a, "mu_s": mu_s, "shear": shear,
           "membrane": membrane, "mu_s0": mu_s0, "sweeps": sweeps, "sweeps_tight": sweeps_tight,
           "table51_tight": table51_tight, "table51_converged": table51_converged,
           "beta": beta, "tolerance_limit": tolerance_limit, "peak_ladder": peak_ladder,
-          "peak_size": peak_size, "peak_rate": peak_rate}
+          "peak_ladder_loose": peak_ladder_loose, "peak_size": peak_size,
+          "peak_rate": peak_rate}
 
 
 if __name__ == "__main__":
