@@ -28,6 +28,7 @@ Groups:
   peak_ladder  the cemented peak alone (tests end at ε1 = 0.005) at n = 1600, seeds 1–4,
             tolerance 1e-4 / 1e-5 / 1e-5 / 1e-6 (max_sweeps 200 / 1000 / 20000 / 50000)
   peak_ladder_loose  the ladder without the 1e-6 rung, seeds 3–4
+  peak_ladder_between  tolerance 3e-5 (max_sweeps 5000) and 1e-5 (max_sweeps 400), seeds 1–2
   peak_size  the same at n = 400, 800 (seeds 1–4) and 3200 (seeds 1–2), tolerance 1e-5
             (max_sweeps 20000)
   peak_rate  the same at n = 1600 with inertial number 2e-3 and 8e-3, seeds 1–2
@@ -383,6 +384,17 @@ def peak_ladder_loose(seeds=(3, 4)):
     peak_ladder(seeds, PEAK_LADDER[:-1])
 
 
+# between the reproduction protocol's rung and 1e-5 (max_sweeps 1000): a looser tolerance that
+# is met, and 1e-5 with a lower cap
+PEAK_LADDER_BETWEEN = ((3e-5, 5000), (1e-5, 400))
+
+
+def peak_ladder_between(seeds=(1, 2)):
+    """Rungs between 1e-4 and 1e-5 on the samples that have the 1e-6 reference: where does
+    the error on c cross 10 %?"""
+    peak_ladder(seeds, PEAK_LADDER_BETWEEN)
+
+
 def peak_size(seeds=(1, 2, 3, 4), sizes=(400, 800, 3200), tolerance=1e-5, max_sweeps=20000):
     """The cemented peak against the sample size at a tolerance the ladder shows converged:
     n = 400, 800 and 3200 (n = 1600 is peak_ladder's), ε1 ≤ 0.005."""
@@ -412,7 +424,8 @@ GROUPS = {"table51": table51, "sigma_a": sigma_a, "mu_s": mu_s, "shear": shear,
           "membrane": membrane, "mu_s0": mu_s0, "sweeps": sweeps, "sweeps_tight": sweeps_tight,
           "table51_tight": table51_tight, "table51_converged": table51_converged,
           "beta": beta, "tolerance_limit": tolerance_limit, "peak_ladder": peak_ladder,
-          "peak_ladder_loose": peak_ladder_loose, "peak_size": peak_size,
+          "peak_ladder_loose": peak_ladder_loose, "peak_ladder_between": peak_ladder_between,
+          "peak_size": peak_size,
           "peak_rate": peak_rate}
 
 
