@@ -657,10 +657,6 @@ def protocol_figure(pa: dict, plt) -> None:
     _save(fig, "protocol_speed_error.png")
 
 
-if __name__ == "__main__":
-    main()
-
-
 # ---- the cemented peak alone (reproduction_study.py peak_ladder / peak_size / peak_rate)
 PEAK_REFERENCE = (1e-6, 50000)  # (tolerance, max_sweeps) of the n = 1600 reference rung
 PEAK_KEYS = (("phi_peak_deg", 1.0, "φ*_P (°)"), ("cohesion_peak_pa", 1e3, "c (kN/m)"))
@@ -841,3 +837,7 @@ def peak_protocol_table(pa: dict) -> None:
                   f" ± {a['cohesion_peak_pa']['ci95'] / 1e3:.1f} kN/m, "
                   f"{a['cohesion_peak_pa']['n']} seeds) |" + " |" * 10)
     print("cheapest solver setting within the budget:", pa["cheapest_solver_within_budget"])
+
+
+if __name__ == "__main__":
+    main()
