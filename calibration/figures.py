@@ -782,6 +782,29 @@ def peak_protocol_analysis(plt=None) -> dict:
                                   f"n1600 tol{PEAK_REFERENCE[0]:g} (paired)", ref, ref_mean,
                                   budget, True))
     out["protocols"] = rows
+    # A*(σ_a) at the chosen protocol (tolerance 1e-5 met): β through the origin over the
+    # per-seed A* of peak_beta (σ_a = 50, 200 kN/m) and of the ladder's σ_a = 100 kN/m rung
+    pb, _ = _load("peak_beta")
+    if pb:
+        tol, cap = pb[next(iter(pb))]["tolerance"], pb[next(iter(pb))]["max_sweeps"]
+        pts = [(e["sigma_a_pa"], e["adhesion_pa"]) for e in pb.values()] + [
+            (e["sigma_a_pa"], e["adhesion_pa"]) for e in by_settings(runs, (1600, tol, cap,
+                                                                            4e-3)).values()]
+        sa, a_star = np.array(pts).T
+        beta = float(np.sum(sa * a_star) / np.sum(sa**2))
+        resid = a_star - beta * sa
+        se = float(np.sqrt(np.sum(resid**2) / (len(sa) - 1) / np.sum(sa**2)))
+        by_sa = {f"{v:g}": _ci(a_star[sa == v]) for v in sorted(set(sa))}
+        lin = stats.linregress(sa, a_star)
+        out["beta"] = {"tolerance": tol, "max_sweeps": cap, "beta": beta, "beta_se": se,
+                       "beta_ci95": float(stats.t.ppf(0.975, len(sa) - 1) * se),
+                       "n_series": len(sa), "by_sigma_a": by_sa,
+                       "free_fit": {"slope": float(lin.slope), "intercept_pa": float(lin.intercept),
+                                    "r_squared": float(lin.rvalue**2)},
+                       "phi_peak_by_sigma_a": {
+                           f"{v:g}": _ci([e["phi_peak_deg"] for e in list(pb.values()) + list(
+                               by_settings(runs, (1600, tol, cap, 4e-3)).values())
+                               if e["sigma_a_pa"] == v]) for v in sorted(set(sa))}}
     solver_ok = [r for r in rows if r["factor"] == "solver" and r["within_budget"]
                  and (r["tolerance"], r["max_sweeps"]) != PEAK_REFERENCE]
     out["cheapest_solver_within_budget"] = (min(solver_ok, key=lambda r: r["cpu_s"]["mean"])
@@ -837,6 +860,16 @@ def peak_protocol_table(pa: dict) -> None:
                   f" ± {a['cohesion_peak_pa']['ci95'] / 1e3:.1f} kN/m, "
                   f"{a['cohesion_peak_pa']['n']} seeds) |" + " |" * 10)
     print("cheapest solver setting within the budget:", pa["cheapest_solver_within_budget"])
+    if "beta" in pa:
+        b = pa["beta"]
+        fit = b["free_fit"]
+        print(f"β = {b['beta']:.3f} ± {b['beta_ci95']:.3f} (95 %, {b['n_series']} series); free "
+              f"fit slope {fit['slope']:.3f}, intercept {fit['intercept_pa'] / 1e3:.1f} kN/m, "
+              f"R² {fit['r_squared']:.3f}")
+        for k, v in b["by_sigma_a"].items():
+            ph = b["phi_peak_by_sigma_a"][k]
+            print(f"  σ_a {float(k) / 1e3:g} kN/m: A* {v['mean'] / 1e3:.1f} (values "
+                  f"{[round(x / 1e3, 1) for x in v['values']]}), φ*_P {ph['mean']:.2f}°")
 
 
 if __name__ == "__main__":

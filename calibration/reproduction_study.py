@@ -32,6 +32,7 @@ Groups:
   peak_size  the same at n = 400, 800 (seeds 1–4) and 3200 (seeds 1–2), tolerance 1e-5
             (max_sweeps 20000)
   peak_rate  the same at n = 1600 with inertial number 2e-3 and 8e-3, seeds 1–2
+  peak_beta  the same at n = 1600, tolerance 1e-5 met, σ_a = 200 and 50 kN/m, seeds 1–2
 
   --seeds 1,3  only these seeds (groups with seeds); processes may share a group
 """
@@ -418,6 +419,17 @@ def peak_rate(seeds=(1, 2), rates=(2e-3, 8e-3), tolerance=1e-5, max_sweeps=20000
         _samples.clear()
 
 
+def peak_beta(seeds=(1, 2), sigmas=(2e5, 5e4), tolerance=1e-5, max_sweeps=20000):
+    """A*(σ_a) and β at the peak-only protocol (σ_a = 100 kN/m is peak_ladder's): σ_a = 200
+    and 50 kN/m at p = 0.1–1.6 MN/m, n = 1600, tolerance 1e-5 met."""
+    for seed in seeds:
+        for sa in sigmas:
+            biaxial_job("peak_beta", f"sa{sa:g}_tol{tolerance:g}_sweeps{max_sweeps}_seed{seed}",
+                        TIGHT_N, seed, LOW_P, 0.3, 0.1, sa,
+                        replace(PEAK_ONLY, tolerance=tolerance, max_sweeps=max_sweeps))
+        _samples.clear()
+
+
 GROUPS = {"table51": table51, "sigma_a": sigma_a, "mu_s": mu_s, "shear": shear,
           "protocol": protocol, "protocol_solver": protocol_solver,
           "protocol_size": protocol_size, "protocol_combined": protocol_combined,
@@ -426,7 +438,7 @@ GROUPS = {"table51": table51, "sigma_a": sigma_a, "mu_s": mu_s, "shear": shear,
           "beta": beta, "tolerance_limit": tolerance_limit, "peak_ladder": peak_ladder,
           "peak_ladder_loose": peak_ladder_loose, "peak_ladder_between": peak_ladder_between,
           "peak_size": peak_size,
-          "peak_rate": peak_rate}
+          "peak_rate": peak_rate, "peak_beta": peak_beta}
 
 
 if __name__ == "__main__":
