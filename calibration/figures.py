@@ -786,11 +786,10 @@ def peak_protocol_analysis(plt=None) -> dict:
     # per-seed A* of peak_beta (σ_a = 50, 200 kN/m) and of the ladder's σ_a = 100 kN/m rung
     pb, _ = _load("peak_beta")
     if pb:
-        tol, cap = pb[next(iter(pb))]["tolerance"], pb[next(iter(pb))]["max_sweeps"]
-        pts = [(e["sigma_a_pa"], e["adhesion_pa"]) for e in pb.values()] + [
-            (e["sigma_a_pa"], e["adhesion_pa"]) for e in by_settings(runs, (1600, tol, cap,
-                                                                            4e-3)).values()]
-        sa, a_star = np.array(pts).T
+        first = next(iter(pb.values()))
+        tol, cap = first["tolerance"], first["max_sweeps"]
+        series = list(pb.values()) + list(by_settings(runs, (1600, tol, cap, 4e-3)).values())
+        sa, a_star = np.array([(e["sigma_a_pa"], e["adhesion_pa"]) for e in series]).T
         beta = float(np.sum(sa * a_star) / np.sum(sa**2))
         resid = a_star - beta * sa
         se = float(np.sqrt(np.sum(resid**2) / (len(sa) - 1) / np.sum(sa**2)))
@@ -802,9 +801,8 @@ def peak_protocol_analysis(plt=None) -> dict:
                        "free_fit": {"slope": float(lin.slope), "intercept_pa": float(lin.intercept),
                                     "r_squared": float(lin.rvalue**2)},
                        "phi_peak_by_sigma_a": {
-                           f"{v:g}": _ci([e["phi_peak_deg"] for e in list(pb.values()) + list(
-                               by_settings(runs, (1600, tol, cap, 4e-3)).values())
-                               if e["sigma_a_pa"] == v]) for v in sorted(set(sa))}}
+                           f"{v:g}": _ci([e["phi_peak_deg"] for e in series
+                                          if e["sigma_a_pa"] == v]) for v in sorted(set(sa))}}
     solver_ok = [r for r in rows if r["factor"] == "solver" and r["within_budget"]
                  and (r["tolerance"], r["max_sweeps"]) != PEAK_REFERENCE]
     out["cheapest_solver_within_budget"] = (min(solver_ok, key=lambda r: r["cpu_s"]["mean"])

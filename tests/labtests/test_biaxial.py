@@ -38,8 +38,6 @@ def test_velocity_measure_tolerance_is_a_fraction_of_the_wall_speed():
     """With measure max_velocity_change the solver's tolerance (m/s) is the protocol's
     tolerance times the top wall's speed at that pressure; v ∝ √p below the travel cap, so
     four times the pressure doubles it. The other settings pass through unchanged."""
-    from dataclasses import replace
-
     from slidesim.labtests.biaxial import build, wall_speed
 
     sample = make_sample(60, seed=3)
