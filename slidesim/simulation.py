@@ -25,6 +25,9 @@ import numpy as np
 
 from slidesim.engine.detect import Detector
 from slidesim.engine.nlgs import MEASURES
+
+METHODS = ("gauss_seidel", "coloured_gauss_seidel", "mprgp")
+"""Contact solvers by the name used in SolverSettings and case files."""
 from slidesim.errors import InputError
 from slidesim.interactions import Interaction, InteractionTable
 from slidesim.loads.base import Gravity, Load
@@ -50,6 +53,14 @@ class SolverSettings:
         relaxation: ω of projected successive over-relaxation, 0 < ω < 2; each local
             correction is scaled by ω before its projection (1: plain Gauss–Seidel).
         on_nonconvergence: "record" or "raise".
+        method: "gauss_seidel" (nonlinear Gauss–Seidel, :mod:`slidesim.engine.nlgs`; the
+            reference; serial, in contact order), "coloured_gauss_seidel" (the same
+            sweeps over graph-coloured contacts on all cores, :mod:`slidesim.engine.coloured_gs`;
+            bit-identical for any thread count) or "mprgp" (projected conjugate gradient on both cores,
+            :mod:`slidesim.engine.mprgp`). With "mprgp" the measure must be
+            "max_velocity_change" (its residual is the largest violation of a contact law, in
+            m/s), ``max_sweeps`` bounds the products W·p and ``symmetric``/``relaxation``/
+            ``min_sweeps`` do not apply.
     """
 
     tolerance: float = 1e-4
@@ -59,6 +70,7 @@ class SolverSettings:
     symmetric: bool = False
     relaxation: float = 1.0
     on_nonconvergence: str = "record"
+    method: str = "gauss_seidel"
 
     def __post_init__(self):
         if not (self.tolerance > 0):
@@ -70,6 +82,12 @@ class SolverSettings:
         if not (0.0 < self.relaxation < 2.0):
             raise InputError(f"solver.relaxation = {self.relaxation}: must be in (0, 2) "
                              "(1: plain Gauss–Seidel)")
+        if self.method not in METHODS:
+            raise InputError(f"solver.method = {self.method!r}: use one of {list(METHODS)}")
+        if self.method == "mprgp" and self.measure != "max_velocity_change":
+            raise InputError("solver.method = 'mprgp' stops on the largest contact-law "
+                             "violation in m/s: set solver.measure (case files: "
+                             "solver.convergence) to 'max_velocity_change'")
         if self.on_nonconvergence not in ("record", "raise"):
             raise InputError("solver.on_nonconvergence: use 'record' or 'raise'")
 

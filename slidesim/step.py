@@ -14,7 +14,7 @@ import numpy as np
 
 from slidesim.engine import bonds as bond_kernels
 from slidesim.engine import integrate as integrate_kernels
-from slidesim.engine import nlgs
+from slidesim.engine import coloured_gs, mprgp, nlgs
 from slidesim.errors import SolverDivergedError, SolverNotConvergedError
 from slidesim.state import DISK_DISK, DISK_LINE, Bonds, Contacts
 
@@ -164,16 +164,21 @@ def solve_contacts(sim, v_free, omega_free, line_v_free, line_v_minus):
         np.empty(nc), np.empty(nc))
     nlgs.prepare_local_problems(problems, bodies, disks.v, disks.omega, line_v_minus, c.gap,
                                 bonded, sim._restitution, sim.dt, sim.theta)
-    nlgs.warm_start(problems, bodies)
     settings = sim.solver
-    params = nlgs.SolverParams(settings.tolerance, settings.max_sweeps, settings.min_sweeps,
-                               nlgs.MEASURES[settings.measure], settings.symmetric,
-                               settings.relaxation)
-    sweeps, residual, converged = nlgs.solve(problems, bodies, params)
+    if settings.method == "mprgp":  # warm start inside: the free velocities stay free here
+        sweeps, residual, converged = mprgp.solve(problems, bodies, settings.tolerance,
+                                                  settings.max_sweeps)
+    else:
+        nlgs.warm_start(problems, bodies)
+        params = nlgs.SolverParams(settings.tolerance, settings.max_sweeps, settings.min_sweeps,
+                                   nlgs.MEASURES[settings.measure], settings.symmetric,
+                                   settings.relaxation)
+        sweeps_with = coloured_gs.solve if settings.method == "coloured_gauss_seidel" else nlgs.solve
+        sweeps, residual, converged = sweeps_with(problems, bodies, params)
     sim.contact_updates += sweeps * int(problems.active.sum())
     if not converged and settings.on_nonconvergence == "raise":
         raise SolverNotConvergedError(
-            f"Gauss–Seidel did not converge at t = {sim.t:.6g} s: residual {residual:.3g} after "
+            f"the contact solver ({settings.method}) did not converge at t = {sim.t:.6g} s: residual {residual:.3g} after "
             f"{sweeps} sweeps (tolerance {settings.tolerance}); raise solver.max_sweeps, "
             "loosen solver.tolerance or reduce dt")
     return bodies.v, bodies.omega, bodies.line_v, sweeps, residual, converged

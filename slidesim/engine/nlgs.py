@@ -149,15 +149,14 @@ def prepare_local_problems(p, b, v_minus, omega_minus, line_v_minus, gap, bonded
              bonded, rest, dt, theta)
 
 
-@njit(cache=True)
-def _sweep(i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min, ut_target,
-           w_target, active, inv_mn, inv_mt, inv_mr, v, omega, inv_mass, inv_inertia, r,
-           line_v, line_inv_mass, seg_body, backward, relax):
-    """One Gauss–Seidel sweep; returns (Σ|Δr|, Σ|r|, ΣN, max |Δu|) with r = (N, T, S/ℓ) and
-    |Δu| the change of a contact's relative velocity its update made (m/s).
+@njit(inline="always")
+def _update(c, i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min, ut_target,
+            w_target, inv_mn, inv_mt, inv_mr, v, omega, inv_mass, inv_inertia, r, line_v,
+            line_inv_mass, seg_body, relax):
+    """The local solution of contact c with the others frozen, applied to its two bodies;
+    returns the impulse changes (d_n, d_t, d_s). Inlined in the sweeps (a call per contact
+    would cost more than the arithmetic).
 
-    Plain arrays and the local solution written out in full: this is the hot loop, and
-    passing the NamedTuples to helper functions per contact costs more than the arithmetic.
     For each contact, with the others frozen (u = current relative velocity):
       N = N_old + m_n (u_min − u_n), projected on N ≥ −N_a            (2.40, 2.70)
       T = T_old + m_t (u_t* − u_t), projected on |T| ≤ μ_s (N + N_a)   (2.41–2.42)
@@ -167,6 +166,78 @@ def _sweep(i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min,
     T is solved after N (N passes through the centres, so it does not change u_t), S after T
     (T changes the spins, hence w).
     """
+    a = i[c]
+    o = j[c]
+    nx = normal[c, 0]
+    ny = normal[c, 1]
+    disk_pair = kind[c] == DISK_DISK
+    body = seg_body[o] if not disk_pair else 0
+    n_old = impulse[c, 0]
+    t_old = impulse[c, 1]
+    s_old = impulse[c, 2]
+    # relative velocity (2.17–2.27), t = (n_y, −n_x)
+    if disk_pair:
+        dvx = v[a, 0] - v[o, 0]
+        dvy = v[a, 1] - v[o, 1]
+        spin = omega[a] * r[a] + omega[o] * r[o]
+    else:
+        dvx = v[a, 0] - line_v[body, 0]
+        dvy = v[a, 1] - line_v[body, 1]
+        spin = omega[a] * r[a]
+    un = dvx * nx + dvy * ny
+    ut = dvx * ny - dvy * nx + spin
+    # normal
+    n_new = n_old + relax * (u_min[c] - un) / inv_mn[c]
+    if n_new < -tensile[c]:
+        n_new = -tensile[c]
+    bound = n_new + tensile[c]
+    # tangential (u_t unchanged by the normal impulse)
+    t_max = mu_s[c] * bound
+    t_new = t_old + relax * (ut_target[c] - ut) / inv_mt[c]
+    if t_new > t_max:
+        t_new = t_max
+    elif t_new < -t_max:
+        t_new = -t_max
+    d_t = t_new - t_old
+    # rolling: the spins after the tangential update
+    if disk_pair:
+        w = omega[a] - omega[o] + d_t * (r[a] * inv_inertia[a] - r[o] * inv_inertia[o])
+    else:
+        w = omega[a] + d_t * r[a] * inv_inertia[a]
+    s_max = mu_r[c] * roll_length[c] * bound
+    s_new = s_old + relax * (w_target[c] - w) / inv_mr[c]
+    if s_new > s_max:
+        s_new = s_max
+    elif s_new < -s_max:
+        s_new = -s_max
+    d_n = n_new - n_old
+    d_s = s_new - s_old
+    # apply (d_n n + d_t t, moment d_s) to a and the opposite to o
+    px = d_n * nx + d_t * ny
+    py = d_n * ny - d_t * nx
+    v[a, 0] += inv_mass[a] * px
+    v[a, 1] += inv_mass[a] * py
+    omega[a] += inv_inertia[a] * (r[a] * d_t + d_s)
+    if disk_pair:
+        v[o, 0] -= inv_mass[o] * px
+        v[o, 1] -= inv_mass[o] * py
+        omega[o] += inv_inertia[o] * (r[o] * d_t - d_s)
+    elif line_inv_mass[body, 0] != 0.0 or line_inv_mass[body, 1] != 0.0:
+        line_v[body, 0] -= line_inv_mass[body, 0] * px
+        line_v[body, 1] -= line_inv_mass[body, 1] * py
+    impulse[c, 0] = n_new
+    impulse[c, 1] = t_new
+    impulse[c, 2] = s_new
+    return d_n, d_t, d_s
+
+
+@njit(cache=True)
+def _sweep(i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min, ut_target,
+           w_target, active, inv_mn, inv_mt, inv_mr, v, omega, inv_mass, inv_inertia, r,
+           line_v, line_inv_mass, seg_body, backward, relax):
+    """One Gauss–Seidel sweep in contact order (reversed if ``backward``); returns (Σ|Δr|,
+    Σ|r|, ΣN, max |Δu|) with r = (N, T, S/ℓ) and |Δu| the change of a contact's relative
+    velocity its update made (m/s). The local solution: :func:`_update`."""
     nc = i.shape[0]
     change = 0.0
     size = 0.0
@@ -176,72 +247,14 @@ def _sweep(i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min,
         c = nc - 1 - k if backward else k
         if not active[c]:
             continue
-        a = i[c]
-        o = j[c]
-        nx = normal[c, 0]
-        ny = normal[c, 1]
-        disk_pair = kind[c] == DISK_DISK
-        body = seg_body[o] if not disk_pair else 0
-        n_old = impulse[c, 0]
-        t_old = impulse[c, 1]
-        s_old = impulse[c, 2]
-        # relative velocity (2.17–2.27), t = (n_y, −n_x)
-        if disk_pair:
-            dvx = v[a, 0] - v[o, 0]
-            dvy = v[a, 1] - v[o, 1]
-            spin = omega[a] * r[a] + omega[o] * r[o]
-        else:
-            dvx = v[a, 0] - line_v[body, 0]
-            dvy = v[a, 1] - line_v[body, 1]
-            spin = omega[a] * r[a]
-        un = dvx * nx + dvy * ny
-        ut = dvx * ny - dvy * nx + spin
-        # normal
-        n_new = n_old + relax * (u_min[c] - un) / inv_mn[c]
-        if n_new < -tensile[c]:
-            n_new = -tensile[c]
-        bound = n_new + tensile[c]
-        # tangential (u_t unchanged by the normal impulse)
-        t_max = mu_s[c] * bound
-        t_new = t_old + relax * (ut_target[c] - ut) / inv_mt[c]
-        if t_new > t_max:
-            t_new = t_max
-        elif t_new < -t_max:
-            t_new = -t_max
-        d_t = t_new - t_old
-        # rolling: the spins after the tangential update
-        if disk_pair:
-            w = omega[a] - omega[o] + d_t * (r[a] * inv_inertia[a] - r[o] * inv_inertia[o])
-        else:
-            w = omega[a] + d_t * r[a] * inv_inertia[a]
-        s_max = mu_r[c] * roll_length[c] * bound
-        s_new = s_old + relax * (w_target[c] - w) / inv_mr[c]
-        if s_new > s_max:
-            s_new = s_max
-        elif s_new < -s_max:
-            s_new = -s_max
-        d_n = n_new - n_old
-        d_s = s_new - s_old
-        # apply (d_n n + d_t t, moment d_s) to a and the opposite to o
-        px = d_n * nx + d_t * ny
-        py = d_n * ny - d_t * nx
-        v[a, 0] += inv_mass[a] * px
-        v[a, 1] += inv_mass[a] * py
-        omega[a] += inv_inertia[a] * (r[a] * d_t + d_s)
-        if disk_pair:
-            v[o, 0] -= inv_mass[o] * px
-            v[o, 1] -= inv_mass[o] * py
-            omega[o] += inv_inertia[o] * (r[o] * d_t - d_s)
-        else:
-            line_v[body, 0] -= line_inv_mass[body, 0] * px
-            line_v[body, 1] -= line_inv_mass[body, 1] * py
-        impulse[c, 0] = n_new
-        impulse[c, 1] = t_new
-        impulse[c, 2] = s_new
+        d_n, d_t, d_s = _update(c, i, j, kind, normal, impulse, mu_s, mu_r, roll_length,
+                                tensile, u_min, ut_target, w_target, inv_mn, inv_mt, inv_mr,
+                                v, omega, inv_mass, inv_inertia, r, line_v, line_inv_mass,
+                                seg_body, relax)
         ell = roll_length[c]
         change += abs(d_n) + abs(d_t) + abs(d_s) / ell
-        size += abs(n_new) + abs(t_new) + abs(s_new) / ell
-        sum_n += n_new
+        size += abs(impulse[c, 0]) + abs(impulse[c, 1]) + abs(impulse[c, 2]) / ell
+        sum_n += impulse[c, 0]
         du = max(abs(d_n) * inv_mn[c], abs(d_t) * inv_mt[c], abs(d_s) * inv_mr[c] * ell)
         if du > du_max:
             du_max = du
@@ -283,6 +296,20 @@ def warm_start(p, b):
 
 
 @njit(cache=True)
+def sweep_measure(measure_kind, change, size, sum_n, du_max, previous_sum_n):
+    """The convergence measure of a sweep from its sums; returns (measure, ΣN to keep)."""
+    if measure_kind == SUM_NORMAL:
+        if sum_n != 0.0:
+            return abs(sum_n - previous_sum_n) / abs(sum_n), sum_n
+        return (0.0 if change == 0.0 else np.inf), sum_n
+    if measure_kind == MAX_VELOCITY_CHANGE:
+        return du_max, sum_n
+    if size > 0.0:
+        return change / size, sum_n
+    return (0.0 if change == 0.0 else np.inf), sum_n
+
+
+@njit(cache=True)
 def solve(p, b, params):
     """Gauss–Seidel sweeps until the convergence measure < tolerance or max_sweeps.
 
@@ -301,19 +328,8 @@ def solve(p, b, params):
             b.v, b.omega, b.inv_mass, b.inv_inertia, b.r, b.line_v, b.line_inv_mass,
             b.seg_body, backward, params.relaxation)
         sweeps += 1
-        if params.measure == SUM_NORMAL:
-            if sum_n != 0.0:
-                measure = abs(sum_n - previous_sum_n) / abs(sum_n)
-            else:
-                measure = 0.0 if change == 0.0 else np.inf
-            previous_sum_n = sum_n
-        elif params.measure == MAX_VELOCITY_CHANGE:
-            measure = du_max
-        else:
-            if size > 0.0:
-                measure = change / size
-            else:
-                measure = 0.0 if change == 0.0 else np.inf
+        measure, previous_sum_n = sweep_measure(params.measure, change, size, sum_n, du_max,
+                                                previous_sum_n)
         if np.isnan(measure):
             break
         if measure < params.tolerance and sweeps >= params.min_sweeps:

@@ -1,0 +1,199 @@
+"""Graph-coloured nonlinear Gauss–Seidel: the sweeps of :mod:`slidesim.engine.nlgs` on both
+cores.
+
+Two contacts that share no body can be solved at the same time: their local problems
+(:func:`slidesim.engine.nlgs._update`, eqs. 2.40–2.42, 2.64–2.67, 2.70) read and write
+disjoint velocities. The contacts are coloured greedily (in contact order, each takes the
+lowest colour that neither of its bodies has yet) and a sweep visits the colours one after the
+other, the contacts of a colour in parallel (``prange``). A line body with an imposed velocity
+is not written by the solver, so it does not conflict; contacts on a line that moves under the
+contact forces (a free or force-driven axis) are solved one after the other after the colours.
+
+Within a colour the result does not depend on the order, so a sweep's result is the same for
+any number of threads, bit for bit; the convergence sums are added in fixed blocks for the same
+reason. The order differs from the serial sweep's (contact order), so the two methods follow
+different, equally valid Gauss–Seidel paths and agree to the tolerance, not to the bit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+from slidesim.engine.nlgs import _update, sweep_measure
+from slidesim.state import DISK_DISK
+
+MAX_COLOURS = 63
+"""Colours available to the greedy colouring (bit masks of an int64); a contact that finds
+none free joins the serial tail."""
+BLOCK = 256
+"""Contacts per parallel block; also the blocks of the fixed-order convergence sums."""
+
+
+@njit(cache=True)
+def colour_contacts(i, j, kind, active, seg_body, line_inv_mass, n_disks):
+    """Greedy colouring of the active contacts.
+
+    Returns (order, colour_ptr): the contact indices grouped by colour, in contact order
+    within a colour, colour k at order[colour_ptr[k]:colour_ptr[k+1]]; the last group
+    (index MAX_COLOURS) is the serial tail of the contacts on moving lines and of those
+    left without a colour.
+    """
+    nc = i.shape[0]
+    used = np.zeros(n_disks, np.int64)
+    colour = np.full(nc, -1, np.int64)
+    count = np.zeros(MAX_COLOURS + 2, np.int64)
+    for c in range(nc):
+        if not active[c]:
+            continue
+        a = i[c]
+        if kind[c] == DISK_DISK:
+            mask = used[a] | used[j[c]]
+        else:
+            body = seg_body[j[c]]
+            if line_inv_mass[body, 0] != 0.0 or line_inv_mass[body, 1] != 0.0:
+                colour[c] = MAX_COLOURS
+                count[MAX_COLOURS + 1] += 1
+                continue
+            mask = used[a]
+        k = 0
+        while k < MAX_COLOURS and (mask >> k) & 1:
+            k += 1
+        colour[c] = k
+        count[k + 1] += 1
+        if k < MAX_COLOURS:
+            bit = np.int64(1) << k
+            used[a] |= bit
+            if kind[c] == DISK_DISK:
+                used[j[c]] |= bit
+    colour_ptr = np.cumsum(count)
+    fill = colour_ptr[:-1].copy()
+    order = np.empty(colour_ptr[-1], np.int64)
+    for c in range(nc):
+        k = colour[c]
+        if k >= 0:
+            order[fill[k]] = c
+            fill[k] += 1
+    return order, colour_ptr
+
+
+@njit(cache=True, parallel=True)
+def _colour_pass(start, stop, order, p, b, relax, partial, block0):
+    """Solve the contacts order[start:stop] (one colour: no shared body) in parallel blocks;
+    block q's sums go to partial[block0 + q]."""
+    n_blocks = (stop - start + BLOCK - 1) // BLOCK
+    i, j, kind, normal, impulse = p.i, p.j, p.kind, p.normal, p.impulse
+    mu_s, mu_r, roll_length, tensile = p.mu_s, p.mu_r, p.roll_length, p.tensile
+    u_min, ut_target, w_target = p.u_min, p.ut_target, p.w_target
+    inv_mn, inv_mt, inv_mr = p.inv_mn, p.inv_mt, p.inv_mr
+    v, omega, inv_mass, inv_inertia, r = b.v, b.omega, b.inv_mass, b.inv_inertia, b.r
+    line_v, line_inv_mass, seg_body = b.line_v, b.line_inv_mass, b.seg_body
+    for q in prange(n_blocks):
+        change = 0.0
+        size = 0.0
+        sum_n = 0.0
+        du_max = 0.0
+        for e in range(start + q * BLOCK, min(stop, start + (q + 1) * BLOCK)):
+            c = order[e]
+            d_n, d_t, d_s = _update(c, i, j, kind, normal, impulse, mu_s, mu_r, roll_length,
+                                    tensile, u_min, ut_target, w_target, inv_mn, inv_mt,
+                                    inv_mr, v, omega, inv_mass, inv_inertia, r, line_v,
+                                    line_inv_mass, seg_body, relax)
+            ell = roll_length[c]
+            change += abs(d_n) + abs(d_t) + abs(d_s) / ell
+            size += abs(impulse[c, 0]) + abs(impulse[c, 1]) + abs(impulse[c, 2]) / ell
+            sum_n += impulse[c, 0]
+            du = max(abs(d_n) * inv_mn[c], abs(d_t) * inv_mt[c], abs(d_s) * inv_mr[c] * ell)
+            if du > du_max:
+                du_max = du
+        partial[block0 + q, 0] = change
+        partial[block0 + q, 1] = size
+        partial[block0 + q, 2] = sum_n
+        partial[block0 + q, 3] = du_max
+
+
+@njit(cache=True)
+def _serial_pass(start, stop, order, p, b, relax, backward):
+    """The serial tail: contacts that conflict through a moving line, one after the other."""
+    change = 0.0
+    size = 0.0
+    sum_n = 0.0
+    du_max = 0.0
+    for k in range(stop - start):
+        c = order[stop - 1 - k] if backward else order[start + k]
+        d_n, d_t, d_s = _update(c, p.i, p.j, p.kind, p.normal, p.impulse, p.mu_s, p.mu_r,
+                                p.roll_length, p.tensile, p.u_min, p.ut_target, p.w_target,
+                                p.inv_mn, p.inv_mt, p.inv_mr, b.v, b.omega, b.inv_mass,
+                                b.inv_inertia, b.r, b.line_v, b.line_inv_mass, b.seg_body,
+                                relax)
+        ell = p.roll_length[c]
+        change += abs(d_n) + abs(d_t) + abs(d_s) / ell
+        size += abs(p.impulse[c, 0]) + abs(p.impulse[c, 1]) + abs(p.impulse[c, 2]) / ell
+        sum_n += p.impulse[c, 0]
+        du = max(abs(d_n) * p.inv_mn[c], abs(d_t) * p.inv_mt[c], abs(d_s) * p.inv_mr[c] * ell)
+        if du > du_max:
+            du_max = du
+    return change, size, sum_n, du_max
+
+
+@njit(cache=True)
+def _block_offsets(colour_ptr):
+    n_groups = colour_ptr.shape[0] - 1
+    offsets = np.zeros(n_groups + 1, np.int64)
+    for k in range(n_groups):
+        offsets[k + 1] = offsets[k] + (colour_ptr[k + 1] - colour_ptr[k] + BLOCK - 1) // BLOCK
+    return offsets
+
+
+@njit(cache=True)
+def sweep(order, colour_ptr, offsets, p, b, backward, relax, partial):
+    """One coloured sweep (colours in reverse if ``backward``); returns the sums of
+    :func:`slidesim.engine.nlgs._sweep`, added in a fixed order."""
+    n_colours = colour_ptr.shape[0] - 2
+    tail = (0.0, 0.0, 0.0, 0.0)
+    if backward:
+        tail = _serial_pass(colour_ptr[n_colours], colour_ptr[n_colours + 1], order, p, b,
+                            relax, True)
+    for k in range(n_colours):
+        col = n_colours - 1 - k if backward else k
+        if colour_ptr[col + 1] > colour_ptr[col]:
+            _colour_pass(colour_ptr[col], colour_ptr[col + 1], order, p, b, relax, partial,
+                         offsets[col])
+    if not backward:
+        tail = _serial_pass(colour_ptr[n_colours], colour_ptr[n_colours + 1], order, p, b,
+                            relax, False)
+    change, size, sum_n, du_max = tail
+    for q in range(offsets[n_colours]):
+        change += partial[q, 0]
+        size += partial[q, 1]
+        sum_n += partial[q, 2]
+        if partial[q, 3] > du_max:
+            du_max = partial[q, 3]
+    return change, size, sum_n, du_max
+
+
+@njit(cache=True)
+def solve(p, b, params):
+    """Coloured Gauss–Seidel sweeps until the measure < tolerance or max_sweeps, as
+    :func:`slidesim.engine.nlgs.solve`. Returns (sweeps, final measure, converged)."""
+    n_disks = b.v.shape[0]
+    order, colour_ptr = colour_contacts(p.i, p.j, p.kind, p.active, b.seg_body,
+                                        b.line_inv_mass, n_disks)
+    offsets = _block_offsets(colour_ptr)
+    partial = np.zeros((max(offsets[-1], 1), 4))
+    sweeps = 0
+    measure = 0.0
+    converged = order.shape[0] == 0
+    previous_sum_n = 0.0
+    while not converged and sweeps < params.max_sweeps:
+        backward = params.symmetric and (sweeps % 2 == 1)
+        change, size, sum_n, du_max = sweep(order, colour_ptr, offsets, p, b, backward,
+                                            params.relaxation, partial)
+        sweeps += 1
+        measure, previous_sum_n = sweep_measure(params.measure, change, size, sum_n, du_max,
+                                                previous_sum_n)
+        if np.isnan(measure):
+            break
+        if measure < params.tolerance and sweeps >= params.min_sweeps:
+            converged = True
+    return sweeps, measure, converged
