@@ -95,10 +95,10 @@ def _colour_pass(start, stop, order, p, b, relax, partial, block0):
         du_max = 0.0
         for e in range(start + q * BLOCK, min(stop, start + (q + 1) * BLOCK)):
             c = order[e]
-            d_n, d_t, d_s = _update(c, i, j, kind, normal, impulse, mu_s, mu_r, roll_length,
-                                    tensile, u_min, ut_target, w_target, inv_mn, inv_mt,
-                                    inv_mr, v, omega, inv_mass, inv_inertia, r, line_v,
-                                    line_inv_mass, seg_body, relax)
+            d_n, d_t, d_s, _, _, _ = _update(
+                c, i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min,
+                ut_target, w_target, inv_mn, inv_mt, inv_mr, v, omega, inv_mass, inv_inertia,
+                r, line_v, line_inv_mass, seg_body, relax)
             ell = roll_length[c]
             change += abs(d_n) + abs(d_t) + abs(d_s) / ell
             size += abs(impulse[c, 0]) + abs(impulse[c, 1]) + abs(impulse[c, 2]) / ell
@@ -121,7 +121,7 @@ def _serial_pass(start, stop, order, p, b, relax, backward):
     du_max = 0.0
     for k in range(stop - start):
         c = order[stop - 1 - k] if backward else order[start + k]
-        d_n, d_t, d_s = _update(c, p.i, p.j, p.kind, p.normal, p.impulse, p.mu_s, p.mu_r,
+        d_n, d_t, d_s, _, _, _ = _update(c, p.i, p.j, p.kind, p.normal, p.impulse, p.mu_s, p.mu_r,
                                 p.roll_length, p.tensile, p.u_min, p.ut_target, p.w_target,
                                 p.inv_mn, p.inv_mt, p.inv_mr, b.v, b.omega, b.inv_mass,
                                 b.inv_inertia, b.r, b.line_v, b.line_inv_mass, b.seg_body,

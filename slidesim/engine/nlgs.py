@@ -18,7 +18,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from slidesim.state import DISK_DISK
 
@@ -154,7 +154,7 @@ def _update(c, i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_
             w_target, inv_mn, inv_mt, inv_mr, v, omega, inv_mass, inv_inertia, r, line_v,
             line_inv_mass, seg_body, relax):
     """The local solution of contact c with the others frozen, applied to its two bodies;
-    returns the impulse changes (d_n, d_t, d_s). Inlined in the sweeps (a call per contact
+    returns the impulse changes (d_n, d_t, d_s) and the new impulses (N, T, S). Inlined in the sweeps (a call per contact
     would cost more than the arithmetic).
 
     For each contact, with the others frozen (u = current relative velocity):
@@ -222,43 +222,57 @@ def _update(c, i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_
         v[o, 0] -= inv_mass[o] * px
         v[o, 1] -= inv_mass[o] * py
         omega[o] += inv_inertia[o] * (r[o] * d_t - d_s)
-    elif line_inv_mass[body, 0] != 0.0 or line_inv_mass[body, 1] != 0.0:
+    else:
         line_v[body, 0] -= line_inv_mass[body, 0] * px
         line_v[body, 1] -= line_inv_mass[body, 1] * py
     impulse[c, 0] = n_new
     impulse[c, 1] = t_new
     impulse[c, 2] = s_new
-    return d_n, d_t, d_s
+    return d_n, d_t, d_s, n_new, t_new, s_new
 
 
-@njit(cache=True)
-def _sweep(i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min, ut_target,
-           w_target, active, inv_mn, inv_mt, inv_mr, v, omega, inv_mass, inv_inertia, r,
-           line_v, line_inv_mass, seg_body, backward, relax):
-    """One Gauss–Seidel sweep in contact order (reversed if ``backward``); returns (Σ|Δr|,
-    Σ|r|, ΣN, max |Δu|) with r = (N, T, S/ℓ) and |Δu| the change of a contact's relative
-    velocity its update made (m/s). The local solution: :func:`_update`."""
-    nc = i.shape[0]
-    change = 0.0
-    size = 0.0
-    sum_n = 0.0
-    du_max = 0.0
-    for k in range(nc):
-        c = nc - 1 - k if backward else k
-        if not active[c]:
-            continue
-        d_n, d_t, d_s = _update(c, i, j, kind, normal, impulse, mu_s, mu_r, roll_length,
-                                tensile, u_min, ut_target, w_target, inv_mn, inv_mt, inv_mr,
-                                v, omega, inv_mass, inv_inertia, r, line_v, line_inv_mass,
-                                seg_body, relax)
-        ell = roll_length[c]
-        change += abs(d_n) + abs(d_t) + abs(d_s) / ell
-        size += abs(impulse[c, 0]) + abs(impulse[c, 1]) + abs(impulse[c, 2]) / ell
-        sum_n += impulse[c, 0]
-        du = max(abs(d_n) * inv_mn[c], abs(d_t) * inv_mt[c], abs(d_s) * inv_mr[c] * ell)
-        if du > du_max:
-            du_max = du
-    return change, size, sum_n, du_max
+@njit(cache=True, parallel=True)
+def _sweep(p, b, slots, backward, relax):
+    """One Gauss–Seidel sweep over ``slots`` (the active contacts, in contact order; reversed
+    if ``backward``); returns (Σ|Δr|, Σ|r|, ΣN, max |Δu|) with r = (N, T, S/ℓ) and |Δu| the
+    change of a contact's relative velocity its update made (m/s). The local solution:
+    :func:`_update`.
+
+    The sweep is sequential: it runs as the single iteration of a parallel loop only because
+    numba compiles a parallel loop's body with non-aliasing arrays, which makes this loop
+    2.8× faster than in a plain function (6.1 → 2.2 ms a sweep of 33 000 contacts).
+    """
+    out = np.zeros(4)
+    for _ in prange(1):
+        i, j, kind, normal, impulse = p.i, p.j, p.kind, p.normal, p.impulse
+        mu_s, mu_r, roll_length, tensile = p.mu_s, p.mu_r, p.roll_length, p.tensile
+        u_min, ut_target, w_target = p.u_min, p.ut_target, p.w_target
+        inv_mn, inv_mt, inv_mr = p.inv_mn, p.inv_mt, p.inv_mr
+        v, omega, inv_mass, inv_inertia, r = b.v, b.omega, b.inv_mass, b.inv_inertia, b.r
+        line_v, line_inv_mass, seg_body = b.line_v, b.line_inv_mass, b.seg_body
+        nc = slots.shape[0]
+        change = 0.0
+        size = 0.0
+        sum_n = 0.0
+        du_max = 0.0
+        for k in range(nc):
+            c = slots[nc - 1 - k] if backward else slots[k]
+            d_n, d_t, d_s, n_new, t_new, s_new = _update(
+                c, i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min,
+                ut_target, w_target, inv_mn, inv_mt, inv_mr, v, omega, inv_mass, inv_inertia,
+                r, line_v, line_inv_mass, seg_body, relax)
+            ell = roll_length[c]
+            change += abs(d_n) + abs(d_t) + abs(d_s) / ell
+            size += abs(n_new) + abs(t_new) + abs(s_new) / ell
+            sum_n += n_new
+            du = max(abs(d_n) * inv_mn[c], abs(d_t) * inv_mt[c], abs(d_s) * inv_mr[c] * ell)
+            if du > du_max:
+                du_max = du
+        out[0] = change
+        out[1] = size
+        out[2] = sum_n
+        out[3] = du_max
+    return out[0], out[1], out[2], out[3]
 
 
 @njit(cache=True)
@@ -315,18 +329,14 @@ def solve(p, b, params):
 
     Returns (sweeps, final measure, converged). A NaN measure stops the sweeps (not converged).
     """
-    nc = p.i.shape[0]
+    slots = np.flatnonzero(p.active)  # the active contacts, in contact order
     sweeps = 0
     measure = 0.0
-    converged = nc == 0
+    converged = slots.shape[0] == 0
     previous_sum_n = 0.0
     while not converged and sweeps < params.max_sweeps:
         backward = params.symmetric and (sweeps % 2 == 1)
-        change, size, sum_n, du_max = _sweep(
-            p.i, p.j, p.kind, p.normal, p.impulse, p.mu_s, p.mu_r, p.roll_length, p.tensile,
-            p.u_min, p.ut_target, p.w_target, p.active, p.inv_mn, p.inv_mt, p.inv_mr,
-            b.v, b.omega, b.inv_mass, b.inv_inertia, b.r, b.line_v, b.line_inv_mass,
-            b.seg_body, backward, params.relaxation)
+        change, size, sum_n, du_max = _sweep(p, b, slots, backward, params.relaxation)
         sweeps += 1
         measure, previous_sum_n = sweep_measure(params.measure, change, size, sum_n, du_max,
                                                 previous_sum_n)
