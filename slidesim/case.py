@@ -375,6 +375,14 @@ class SolverSpec(_Strict):
         "largest change of a contact's relative velocity in a sweep, with tolerance in m/s "
         "(docs/engine.md, \"A measure in velocity units\").",
     )
+    method: Literal["gauss_seidel", "coloured_gauss_seidel", "mprgp"] = Field(
+        default="gauss_seidel",
+        description="Contact solver: gauss_seidel (serial nonlinear Gauss–Seidel in contact "
+        "order, the reference); coloured_gauss_seidel (the same local solutions over "
+        "graph-coloured contacts on all cores, bit-identical for any thread count); mprgp "
+        "(projected conjugate gradient on all cores; needs convergence max_velocity_change). "
+        "docs/engine.md, \"Solvers\"; speed and error in docs/benchmarks.md.",
+    )
 
 
 class DepositionSpec(_Strict):
@@ -1170,6 +1178,14 @@ def _check_solver_run(case: Case, problems: list[Problem]) -> None:
             f"'{name}'): over one step g·Δt² and g·Δt must stay small versus r_min, so "
             f"Δt ≤ 0.05·sqrt(r_min/g) = {dt_max:.3g} s",
             f"set solver.dt_s ≤ {dt_max:.3g}",
+        ))
+    if case.solver.method == "mprgp" and case.solver.convergence != "max_velocity_change":
+        problems.append(Problem(
+            "solver.method",
+            "mprgp stops on the largest contact-law violation in m/s, not on "
+            f"{case.solver.convergence}",
+            "set solver.convergence: max_velocity_change (tolerance in m/s) or use "
+            "method gauss_seidel",
         ))
     if case.solver.min_sweeps > case.solver.max_sweeps:
         problems.append(Problem(
