@@ -51,6 +51,7 @@ class SizeResult:
     n_disks: int
     steps: int
     tolerance: float
+    method: str
     n_contacts: float  # mean candidate pairs
     n_active: float  # mean contacts with N > 0
     step_ms: float
@@ -128,16 +129,18 @@ def warm_up() -> None:
 
 
 def bench_size(n: int, steps: int = 20, tolerance: float = 1e-3, settle_steps: int = 50,
-               seed: int = 0) -> SizeResult:
-    """Time ``steps`` steps of a settled pile of ``n`` disks at ``tolerance``."""
+               seed: int = 0, method: str = "gauss_seidel") -> SizeResult:
+    """Time ``steps`` steps of a settled pile of ``n`` disks at ``tolerance`` with the
+    contact solver ``method`` (mprgp: tolerance in m/s, the velocity measure)."""
     t0 = time.perf_counter()
     sim = bench_pile(n, seed=seed, settle_steps=settle_steps)
     setup = time.perf_counter() - t0
-    sim.solver = replace(sim.solver, tolerance=tolerance)
+    measure = "max_velocity_change" if method == "mprgp" else sim.solver.measure
+    sim.solver = replace(sim.solver, tolerance=tolerance, method=method, measure=measure)
     rows, timers, total, updates, nonconverged = _timed_run(sim, steps)
     ms = 1e3 / steps
     return SizeResult(
-        n_disks=n, steps=steps, tolerance=tolerance,
+        n_disks=n, steps=steps, tolerance=tolerance, method=method,
         n_contacts=float(np.mean([s.n_contacts for s in rows])),
         n_active=float(np.mean([s.n_active for s in rows])),
         step_ms=total * ms, detect_ms=timers["detect"] * ms, solve_ms=timers["solve"] * ms,
@@ -210,6 +213,65 @@ def accuracy(n: int = 1000, tolerances=(1e-2, 1e-3, 1e-4), reference: float = 1e
             abs(floor - weight) / weight, abs(floor - floor_ref) / abs(floor_ref),
             _force_error(key, force, key_ref, force_ref), nonconv))
     return out, ref_line
+
+
+@dataclass
+class SolverPoint:
+    """One (method, tolerance) of the solver comparison; errors against the reference run."""
+
+    method: str
+    tolerance: float  # m/s, the velocity measure (max_velocity_change)
+    step_ms: float
+    sweeps_per_step: float  # Gauss–Seidel sweeps, or MPRGP products W·p
+    floor_error_reference: float  # |N_floor − N_floor,ref| / W, mean floor load over the steps
+    force_error_reference: float  # ‖f − f_ref‖ / ‖f_ref‖ at the last step
+    nonconverged_steps: int
+
+
+def solver_comparison(n: int = 4000, methods=("gauss_seidel", "coloured_gauss_seidel", "mprgp"),
+                      tolerances=(1e-2, 1e-3, 1e-4, 1e-5), reference: float = 1e-7,
+                      steps: int = 5, cold_start: bool = True, seed: int = 0,
+                      max_sweeps: int = 100000) -> tuple[list[SolverPoint], SolverPoint]:
+    """Speed against error of the contact solvers on one settled pile, from one state.
+
+    Every run uses the velocity measure (``max_velocity_change``, tolerance in m/s), so the
+    tolerance means the same for every method; the error is what a user reads, the floor
+    load (mean over the steps, relative to the weight W) and the contact forces, against the
+    serial Gauss–Seidel reference at ``reference`` m/s. ``cold_start`` clears the warm-start
+    impulses (the force network is built from zero: the hard case); without it the pile is
+    stepped on from its settled, warm-started state.
+    """
+    sim = bench_pile(n, seed=seed, settle_steps=50)
+    sim.solver = replace(sim.solver, tolerance=1e-3)
+    sim.run(steps=20)
+    weight = float(np.sum(sim.disks.mass)) * 9.81
+    start = sim.state_dict()
+    if cold_start:
+        start["contacts.impulse"][:] = 0.0
+
+    def run_at(method, tol):
+        sim.load_state_dict(start)
+        sim.solver = SolverSettings(tolerance=tol, max_sweeps=max_sweeps,
+                                    measure="max_velocity_change", method=method)
+        timers: dict[str, float] = {}
+        nonconverged0 = sim.nonconverged_steps
+        rows, floors = [], []
+        for _ in range(steps):
+            rows.append(timed_step(sim, timers))
+            floors.append(sim.line_resultant("floor").normal)
+        _, key, force = _floor_and_forces(sim)
+        return (1e3 * sum(timers.values()) / steps, float(np.mean([s.sweeps for s in rows])),
+                sim.nonconverged_steps - nonconverged0, float(np.mean(floors)), key, force)
+
+    ms, sweeps, nonconv, floor_ref, key_ref, force_ref = run_at("gauss_seidel", reference)
+    ref_point = SolverPoint("gauss_seidel", reference, ms, sweeps, 0.0, 0.0, nonconv)
+    points = []
+    for method in methods:
+        for tol in tolerances:
+            ms, sweeps, nonconv, floor, key, force = run_at(method, tol)
+            points.append(SolverPoint(method, tol, ms, sweeps, abs(floor - floor_ref) / weight,
+                                      _force_error(key, force, key_ref, force_ref), nonconv))
+    return points, ref_point
 
 
 def steps_for(n: int, steps: int) -> int:

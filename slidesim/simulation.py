@@ -28,6 +28,8 @@ from slidesim.engine.nlgs import MEASURES
 
 METHODS = ("gauss_seidel", "coloured_gauss_seidel", "mprgp")
 """Contact solvers by the name used in SolverSettings and case files."""
+ACCELERATIONS = ("none", "anderson")
+"""Accelerations of the Gauss–Seidel sweeps."""
 from slidesim.errors import InputError
 from slidesim.interactions import Interaction, InteractionTable
 from slidesim.loads.base import Gravity, Load
@@ -61,6 +63,9 @@ class SolverSettings:
             "max_velocity_change" (its residual is the largest violation of a contact law, in
             m/s), ``max_sweeps`` bounds the products W·p and ``symmetric``/``relaxation``/
             ``min_sweeps`` do not apply.
+        acceleration: "none" or "anderson" (Gauss–Seidel methods only): the sweeps are
+            combined by Anderson extrapolation (:mod:`slidesim.engine.anderson`); same local
+            laws, same measure and stopping rule.
     """
 
     tolerance: float = 1e-4
@@ -71,6 +76,7 @@ class SolverSettings:
     relaxation: float = 1.0
     on_nonconvergence: str = "record"
     method: str = "gauss_seidel"
+    acceleration: str = "none"
 
     def __post_init__(self):
         if not (self.tolerance > 0):
@@ -88,6 +94,12 @@ class SolverSettings:
             raise InputError("solver.method = 'mprgp' stops on the largest contact-law "
                              "violation in m/s: set solver.measure (case files: "
                              "solver.convergence) to 'max_velocity_change'")
+        if self.acceleration not in ACCELERATIONS:
+            raise InputError(f"solver.acceleration = {self.acceleration!r}: use one of "
+                             f"{list(ACCELERATIONS)}")
+        if self.acceleration != "none" and self.method == "mprgp":
+            raise InputError("solver.acceleration applies to the Gauss–Seidel methods; "
+                             "mprgp is a conjugate gradient already: set acceleration 'none'")
         if self.on_nonconvergence not in ("record", "raise"):
             raise InputError("solver.on_nonconvergence: use 'record' or 'raise'")
 

@@ -28,6 +28,9 @@ MAX_COLOURS = 63
 none free joins the serial tail."""
 BLOCK = 256
 """Contacts per parallel block; also the blocks of the fixed-order convergence sums."""
+PARALLEL_MIN = 8 * BLOCK
+"""A colour with fewer contacts is swept on one thread (a parallel launch costs more than it
+saves there); the result is the same bit for bit."""
 
 
 @njit(cache=True)
@@ -77,39 +80,53 @@ def colour_contacts(i, j, kind, active, seg_body, line_inv_mass, n_disks):
     return order, colour_ptr
 
 
-@njit(cache=True, parallel=True)
-def _colour_pass(start, stop, order, p, b, relax, partial, block0):
-    """Solve the contacts order[start:stop] (one colour: no shared body) in parallel blocks;
-    block q's sums go to partial[block0 + q]."""
-    n_blocks = (stop - start + BLOCK - 1) // BLOCK
+@njit(inline="always")
+def _block(q, start, stop, order, p, b, relax, partial, block0):
+    """Solve block q of the colour order[start:stop]; its sums go to partial[block0 + q]."""
     i, j, kind, normal, impulse = p.i, p.j, p.kind, p.normal, p.impulse
     mu_s, mu_r, roll_length, tensile = p.mu_s, p.mu_r, p.roll_length, p.tensile
     u_min, ut_target, w_target = p.u_min, p.ut_target, p.w_target
     inv_mn, inv_mt, inv_mr = p.inv_mn, p.inv_mt, p.inv_mr
     v, omega, inv_mass, inv_inertia, r = b.v, b.omega, b.inv_mass, b.inv_inertia, b.r
     line_v, line_inv_mass, seg_body = b.line_v, b.line_inv_mass, b.seg_body
-    for q in prange(n_blocks):
-        change = 0.0
-        size = 0.0
-        sum_n = 0.0
-        du_max = 0.0
-        for e in range(start + q * BLOCK, min(stop, start + (q + 1) * BLOCK)):
-            c = order[e]
-            d_n, d_t, d_s, _, _, _ = _update(
-                c, i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min,
-                ut_target, w_target, inv_mn, inv_mt, inv_mr, v, omega, inv_mass, inv_inertia,
-                r, line_v, line_inv_mass, seg_body, relax)
-            ell = roll_length[c]
-            change += abs(d_n) + abs(d_t) + abs(d_s) / ell
-            size += abs(impulse[c, 0]) + abs(impulse[c, 1]) + abs(impulse[c, 2]) / ell
-            sum_n += impulse[c, 0]
-            du = max(abs(d_n) * inv_mn[c], abs(d_t) * inv_mt[c], abs(d_s) * inv_mr[c] * ell)
-            if du > du_max:
-                du_max = du
-        partial[block0 + q, 0] = change
-        partial[block0 + q, 1] = size
-        partial[block0 + q, 2] = sum_n
-        partial[block0 + q, 3] = du_max
+    change = 0.0
+    size = 0.0
+    sum_n = 0.0
+    du_max = 0.0
+    for e in range(start + q * BLOCK, min(stop, start + (q + 1) * BLOCK)):
+        c = order[e]
+        d_n, d_t, d_s, n_new, t_new, s_new = _update(
+            c, i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min,
+            ut_target, w_target, inv_mn, inv_mt, inv_mr, v, omega, inv_mass, inv_inertia,
+            r, line_v, line_inv_mass, seg_body, relax)
+        ell = roll_length[c]
+        change += abs(d_n) + abs(d_t) + abs(d_s) / ell
+        size += abs(n_new) + abs(t_new) + abs(s_new) / ell
+        sum_n += n_new
+        du = max(abs(d_n) * inv_mn[c], abs(d_t) * inv_mt[c], abs(d_s) * inv_mr[c] * ell)
+        if du > du_max:
+            du_max = du
+    partial[block0 + q, 0] = change
+    partial[block0 + q, 1] = size
+    partial[block0 + q, 2] = sum_n
+    partial[block0 + q, 3] = du_max
+
+
+@njit(cache=True, parallel=True)
+def _colour_pass(start, stop, order, p, b, relax, partial, block0):
+    """Solve the contacts order[start:stop] (one colour: no shared body) in parallel blocks."""
+    for q in prange((stop - start + BLOCK - 1) // BLOCK):
+        _block(q, start, stop, order, p, b, relax, partial, block0)
+
+
+@njit(cache=True, parallel=True)
+def _colour_pass_one_thread(start, stop, order, p, b, relax, partial, block0):
+    """The same blocks one after the other, for a colour too small to pay a parallel launch:
+    the contacts of a colour are independent, so the bits are those of :func:`_colour_pass`.
+    (A one-iteration parallel loop, for the non-aliasing arrays: see ``nlgs._sweep``.)"""
+    for _ in prange(1):
+        for q in range((stop - start + BLOCK - 1) // BLOCK):
+            _block(q, start, stop, order, p, b, relax, partial, block0)
 
 
 @njit(cache=True)
@@ -137,7 +154,7 @@ def _serial_pass(start, stop, order, p, b, relax, backward):
 
 
 @njit(cache=True)
-def _block_offsets(colour_ptr):
+def block_offsets(colour_ptr):
     n_groups = colour_ptr.shape[0] - 1
     offsets = np.zeros(n_groups + 1, np.int64)
     for k in range(n_groups):
@@ -156,9 +173,13 @@ def sweep(order, colour_ptr, offsets, p, b, backward, relax, partial):
                             relax, True)
     for k in range(n_colours):
         col = n_colours - 1 - k if backward else k
-        if colour_ptr[col + 1] > colour_ptr[col]:
+        n_col = colour_ptr[col + 1] - colour_ptr[col]
+        if n_col >= PARALLEL_MIN:
             _colour_pass(colour_ptr[col], colour_ptr[col + 1], order, p, b, relax, partial,
                          offsets[col])
+        elif n_col > 0:
+            _colour_pass_one_thread(colour_ptr[col], colour_ptr[col + 1], order, p, b, relax,
+                                    partial, offsets[col])
     if not backward:
         tail = _serial_pass(colour_ptr[n_colours], colour_ptr[n_colours + 1], order, p, b,
                             relax, False)
@@ -179,7 +200,7 @@ def solve(p, b, params):
     n_disks = b.v.shape[0]
     order, colour_ptr = colour_contacts(p.i, p.j, p.kind, p.active, b.seg_body,
                                         b.line_inv_mass, n_disks)
-    offsets = _block_offsets(colour_ptr)
+    offsets = block_offsets(colour_ptr)
     partial = np.zeros((max(offsets[-1], 1), 4))
     sweeps = 0
     measure = 0.0
