@@ -131,12 +131,15 @@ def warm_up() -> None:
 def bench_size(n: int, steps: int = 20, tolerance: float = 1e-3, settle_steps: int = 50,
                seed: int = 0, method: str = "gauss_seidel") -> SizeResult:
     """Time ``steps`` steps of a settled pile of ``n`` disks at ``tolerance`` with the
-    contact solver ``method`` (mprgp: tolerance in m/s, the velocity measure)."""
+    contact solver ``method``, a variant of :data:`SOLVERS` (mprgp: tolerance in m/s, the
+    velocity measure)."""
     t0 = time.perf_counter()
     sim = bench_pile(n, seed=seed, settle_steps=settle_steps)
     setup = time.perf_counter() - t0
-    measure = "max_velocity_change" if method == "mprgp" else sim.solver.measure
-    sim.solver = replace(sim.solver, tolerance=tolerance, method=method, measure=measure)
+    name, _, acceleration = method.partition("+")
+    measure = "max_velocity_change" if name == "mprgp" else sim.solver.measure
+    sim.solver = replace(sim.solver, tolerance=tolerance, method=name, measure=measure,
+                         acceleration=acceleration or "none")
     rows, timers, total, updates, nonconverged = _timed_run(sim, steps)
     ms = 1e3 / steps
     return SizeResult(
@@ -219,7 +222,7 @@ def accuracy(n: int = 1000, tolerances=(1e-2, 1e-3, 1e-4), reference: float = 1e
 class SolverPoint:
     """One (method, tolerance) of the solver comparison; errors against the reference run."""
 
-    method: str
+    method: str  # a variant of SOLVERS
     tolerance: float  # m/s, the velocity measure (max_velocity_change)
     step_ms: float
     sweeps_per_step: float  # Gauss–Seidel sweeps, or MPRGP products W·p
@@ -228,7 +231,20 @@ class SolverPoint:
     nonconverged_steps: int
 
 
-def solver_comparison(n: int = 4000, methods=("gauss_seidel", "coloured_gauss_seidel", "mprgp"),
+SOLVERS = ("gauss_seidel", "coloured_gauss_seidel", "gauss_seidel+anderson",
+           "coloured_gauss_seidel+anderson", "mprgp")
+"""The solver variants compared: a method, "+anderson" for the accelerated sweeps."""
+
+
+def solver_settings(variant: str, tolerance: float, max_sweeps: int) -> SolverSettings:
+    """SolverSettings of a variant of :data:`SOLVERS` with the velocity measure (m/s)."""
+    method, _, acceleration = variant.partition("+")
+    return SolverSettings(tolerance=tolerance, max_sweeps=max_sweeps,
+                          measure="max_velocity_change", method=method,
+                          acceleration=acceleration or "none")
+
+
+def solver_comparison(n: int = 4000, methods=SOLVERS,
                       tolerances=(1e-2, 1e-3, 1e-4, 1e-5), reference: float = 1e-7,
                       steps: int = 5, cold_start: bool = True, seed: int = 0,
                       max_sweeps: int = 100000) -> tuple[list[SolverPoint], SolverPoint]:
@@ -249,10 +265,9 @@ def solver_comparison(n: int = 4000, methods=("gauss_seidel", "coloured_gauss_se
     if cold_start:
         start["contacts.impulse"][:] = 0.0
 
-    def run_at(method, tol):
+    def run_at(variant, tol):
         sim.load_state_dict(start)
-        sim.solver = SolverSettings(tolerance=tol, max_sweeps=max_sweeps,
-                                    measure="max_velocity_change", method=method)
+        sim.solver = solver_settings(variant, tol, max_sweeps)
         timers: dict[str, float] = {}
         nonconverged0 = sim.nonconverged_steps
         rows, floors = [], []
@@ -284,7 +299,8 @@ def steps_for(n: int, steps: int) -> int:
 
 def run_benchmarks(sizes=SIZES, steps: int = 20, tolerance: float = 1e-3,
                    accuracy_size: int = 1000, accuracy_steps: int = 10,
-                   progress=None) -> dict:
+                   progress=None, method: str = "gauss_seidel", solvers_size: int = 1000,
+                   solvers_tolerances=(1e-3, 1e-4), solvers_steps: int = 5) -> dict:
     """The whole benchmark as one JSON-ready dict: machine, scene, sizes, accuracy."""
     import os
     import platform
@@ -293,11 +309,14 @@ def run_benchmarks(sizes=SIZES, steps: int = 20, tolerance: float = 1e-3,
     warm_up()
     results = []
     for n in sizes:
-        res = bench_size(n, steps=steps_for(n, steps), tolerance=tolerance)
+        res = bench_size(n, steps=steps_for(n, steps), tolerance=tolerance, method=method)
         results.append(asdict(res))
         if progress is not None:
             progress(res)
     acc, ref = accuracy(accuracy_size, steps=accuracy_steps) if accuracy_size else ([], None)
+    points, solver_ref = (solver_comparison(solvers_size, tolerances=solvers_tolerances,
+                                            steps=solvers_steps, cold_start=False)
+                          if solvers_size else ([], None))
     return {
         "machine": {"cpus": os.cpu_count(), "platform": platform.platform(),
                     "python": platform.python_version()},
@@ -307,5 +326,8 @@ def run_benchmarks(sizes=SIZES, steps: int = 20, tolerance: float = 1e-3,
         "accuracy": {"n_disks": accuracy_size, "steps": accuracy_steps,
                      "reference": asdict(ref) if ref else None,
                      "tolerances": [asdict(a) for a in acc]},
+        "solvers": {"n_disks": solvers_size, "steps": solvers_steps, "cold_start": False,
+                    "reference": asdict(solver_ref) if solver_ref else None,
+                    "points": [asdict(p) for p in points]},
         "wall_s": time.perf_counter() - t0,
     }

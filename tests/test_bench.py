@@ -42,13 +42,29 @@ def test_accuracy_tighter_is_closer_to_reference():
 
 def test_bench_command_json():
     result = CliRunner().invoke(bench_command, ["--json", "--sizes", "60,120", "--steps", "2",
-                                                "--accuracy-size", "60"])
+                                                "--accuracy-size", "60", "--solvers-size", "60",
+                                                "--method", "coloured_gauss_seidel"])
     assert result.exit_code == 0, result.output
     line = [s for s in result.output.splitlines() if s.startswith("{")][-1]  # warnings aside
     out = json.loads(line)
     assert [r["n_disks"] for r in out["sizes"]] == [60, 120]
     assert len(out["accuracy"]["tolerances"]) == 3
     assert out["machine"]["cpus"] >= 1
+    assert {r["method"] for r in out["sizes"]} == {"coloured_gauss_seidel"}
+    points = out["solvers"]["points"]
+    assert {p["method"] for p in points} == set(bench.SOLVERS)
+    assert all(p["floor_error_reference"] >= 0 and p["sweeps_per_step"] >= 1 for p in points)
+
+
+def test_solver_comparison_errors_shrink_with_the_tolerance():
+    """Every solver meets the same laws: at a tighter velocity tolerance its floor load is
+    closer to the reference (allowing 1e-6 of the weight for the pile's slow motion)."""
+    points, ref = bench.solver_comparison(100, tolerances=(1e-2, 1e-5), steps=2)
+    assert ref.method == "gauss_seidel" and ref.floor_error_reference == 0.0
+    for variant in bench.SOLVERS:
+        loose, tight = [p for p in points if p.method == variant]
+        assert tight.floor_error_reference <= loose.floor_error_reference + 1e-6, variant
+        assert tight.floor_error_reference < 1e-2, variant
 
 
 def test_bench_command_rejects_bad_sizes():

@@ -112,8 +112,8 @@ def solve(p, b, params, coloured):
     f = np.empty(size)
     f_prev = np.zeros(size)
     xg_prev = np.zeros(size)
-    d_f = np.zeros((size, DEPTH))
-    d_g = np.zeros((size, DEPTH))
+    d_f = np.zeros((DEPTH, size))  # rows: contiguous passes
+    d_g = np.zeros((DEPTH, size))
     gram = np.zeros((DEPTH, DEPTH))
     rhs = np.zeros(DEPTH)
     count = 0
@@ -167,14 +167,14 @@ def solve(p, b, params, coloured):
         if sweeps > 1:
             col = head
             for q in range(size):
-                d_f[q, col] = f[q] - f_prev[q]
-                d_g[q, col] = xg[q] - xg_prev[q]
+                d_f[col, q] = f[q] - f_prev[q]
+                d_g[col, q] = xg[q] - xg_prev[q]
             head = (head + 1) % DEPTH
             count = min(count + 1, DEPTH)
             for a in range(count):  # the Gram matrix of ΔF, one new column a step
                 acc = 0.0
                 for q in range(size):
-                    acc += d_f[q, a] * d_f[q, col]
+                    acc += d_f[a, q] * d_f[col, q]
                 gram[a, col] = acc
                 gram[col, a] = acc
         for q in range(size):
@@ -189,7 +189,7 @@ def solve(p, b, params, coloured):
         for a in range(count):
             acc = 0.0
             for q in range(size):
-                acc += d_f[q, a] * f[q]
+                acc += d_f[a, q] * f[q]
             rhs[a] = acc
             trace += gram[a, a]
         system = gram[:count, :count].copy()
@@ -197,10 +197,11 @@ def solve(p, b, params, coloured):
             system[a, a] += 1e-10 * trace + 1e-300
         gamma = np.linalg.solve(system, rhs[:count])
         for q in range(size):
-            acc = xg[q]
-            for a in range(count):
-                acc -= d_g[q, a] * gamma[a]
-            x[q] = acc
+            x[q] = xg[q]
+        for a in range(count):
+            ga = gamma[a]
+            for q in range(size):
+                x[q] -= d_g[a, q] * ga
         _project_and_store(x, slots, scale, p, imp)
         _flat(p.impulse, slots, scale, x)  # the projected point is where the next sweep starts
         _scatter(imp, slots, p.i, p.j, p.kind, p.normal, b.seg_body, b.inv_mass,
