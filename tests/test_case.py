@@ -219,6 +219,8 @@ def test_every_problem_is_reported_at_once():
          "run.preparation.relaxation.cement_lines_at_rest[0]", "no cohesion to form"),
         (lambda d: d["solver"].update(min_sweeps=300, max_sweeps=200), "solver.min_sweeps",
          "exceeds max_sweeps = 200"),
+        (lambda d: d["solver"].update(method="mprgp"), "solver.method",
+         "largest contact-law violation in m/s"),
     ],
 )
 def test_more_cross_field_errors(edit, path, needle):
