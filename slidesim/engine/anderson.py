@@ -134,7 +134,7 @@ def solve(p, b, params, coloured):
                                                              backward, params.relaxation,
                                                              partial)
         else:
-            change, total, sum_n, du_max = _sweep(p, b, slots, backward, params.relaxation)
+            change, total, sum_n, du_max = _sweep(p, b, backward, params.relaxation)
         sweeps += 1
         measure, previous_sum_n = sweep_measure(params.measure, change, total, sum_n, du_max,
                                                 previous_sum_n)

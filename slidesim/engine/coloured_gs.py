@@ -120,13 +120,16 @@ def _colour_pass(start, stop, order, p, b, relax, partial, block0):
 
 
 @njit(cache=True, parallel=True)
-def _colour_pass_one_thread(start, stop, order, p, b, relax, partial, block0):
-    """The same blocks one after the other, for a colour too small to pay a parallel launch:
-    the contacts of a colour are independent, so the bits are those of :func:`_colour_pass`.
-    (A one-iteration parallel loop, for the non-aliasing arrays: see ``nlgs._sweep``.)"""
+def _colours_one_thread(colours, colour_ptr, offsets, order, p, b, relax, partial):
+    """The colours ``colours`` (each too small to pay a parallel launch) one after the other,
+    their blocks in order, in one launch. The contacts of a colour are independent, so the
+    bits are those of :func:`_colour_pass`. (A one-iteration parallel loop: its body is
+    compiled with non-aliasing arrays, like the parallel blocks.)"""
     for _ in prange(1):
-        for q in range((stop - start + BLOCK - 1) // BLOCK):
-            _block(q, start, stop, order, p, b, relax, partial, block0)
+        for col in colours:
+            start, stop = colour_ptr[col], colour_ptr[col + 1]
+            for q in range((stop - start + BLOCK - 1) // BLOCK):
+                _block(q, start, stop, order, p, b, relax, partial, offsets[col])
 
 
 @njit(cache=True)
@@ -171,15 +174,23 @@ def sweep(order, colour_ptr, offsets, p, b, backward, relax, partial):
     if backward:
         tail = _serial_pass(colour_ptr[n_colours], colour_ptr[n_colours + 1], order, p, b,
                             relax, True)
+    small = np.empty(n_colours, np.int64)  # a run of small colours, swept in one launch
+    n_small = 0
     for k in range(n_colours):
         col = n_colours - 1 - k if backward else k
         n_col = colour_ptr[col + 1] - colour_ptr[col]
         if n_col >= PARALLEL_MIN:
+            if n_small:
+                _colours_one_thread(small[:n_small], colour_ptr, offsets, order, p, b, relax,
+                                    partial)
+                n_small = 0
             _colour_pass(colour_ptr[col], colour_ptr[col + 1], order, p, b, relax, partial,
                          offsets[col])
         elif n_col > 0:
-            _colour_pass_one_thread(colour_ptr[col], colour_ptr[col + 1], order, p, b, relax,
-                                    partial, offsets[col])
+            small[n_small] = col
+            n_small += 1
+    if n_small:
+        _colours_one_thread(small[:n_small], colour_ptr, offsets, order, p, b, relax, partial)
     if not backward:
         tail = _serial_pass(colour_ptr[n_colours], colour_ptr[n_colours + 1], order, p, b,
                             relax, False)

@@ -18,7 +18,7 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from slidesim.state import DISK_DISK
 
@@ -231,48 +231,115 @@ def _update(c, i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_
     return d_n, d_t, d_s, n_new, t_new, s_new
 
 
-@njit(cache=True, parallel=True)
-def _sweep(p, b, slots, backward, relax):
-    """One Gauss–Seidel sweep over ``slots`` (the active contacts, in contact order; reversed
-    if ``backward``); returns (Σ|Δr|, Σ|r|, ΣN, max |Δu|) with r = (N, T, S/ℓ) and |Δu| the
-    change of a contact's relative velocity its update made (m/s). The local solution:
-    :func:`_update`.
+@njit(cache=True)
+def _sweep_arrays(i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min, ut_target,
+           w_target, active, inv_mn, inv_mt, inv_mr, v, omega, inv_mass, inv_inertia, r,
+           line_v, line_inv_mass, seg_body, backward, relax):
+    """One Gauss–Seidel sweep in contact order (reversed if ``backward``); returns (Σ|Δr|, Σ|r|, ΣN, max |Δu|) with r = (N, T, S/ℓ) and
+    |Δu| the change of a contact's relative velocity its update made (m/s).
 
-    The sweep is sequential: it runs as the single iteration of a parallel loop only because
-    numba compiles a parallel loop's body with non-aliasing arrays, which makes this loop
-    2.8× faster than in a plain function (6.1 → 2.2 ms a sweep of 33 000 contacts).
+    Plain arrays and the local solution written out in full: this is the hot loop, and
+    passing the NamedTuples to helper functions per contact costs more than the arithmetic.
+    The same local solution, as an inlined function, serves the parallel sweeps
+    (:func:`_update`): inlined in a plain loop like this one it costs 2.5× (6.1 against
+    2.5 ms a sweep of 33 000 contacts, measured), in a parallel loop's body it does not.
+    For each contact, with the others frozen (u = current relative velocity):
+      N = N_old + m_n (u_min − u_n), projected on N ≥ −N_a            (2.40, 2.70)
+      T = T_old + m_t (u_t* − u_t), projected on |T| ≤ μ_s (N + N_a)   (2.41–2.42)
+      S = S_old + m_r (w* − w),     projected on |S| ≤ μ_r ℓ (N + N_a) (2.66–2.67)
+    With ``relax`` = ω ≠ 1 each unprojected correction is multiplied by ω before its
+    projection (projected successive over-relaxation; ω = 1 is the exact local solution).
+    T is solved after N (N passes through the centres, so it does not change u_t), S after T
+    (T changes the spins, hence w).
     """
-    out = np.zeros(4)
-    for _ in prange(1):
-        i, j, kind, normal, impulse = p.i, p.j, p.kind, p.normal, p.impulse
-        mu_s, mu_r, roll_length, tensile = p.mu_s, p.mu_r, p.roll_length, p.tensile
-        u_min, ut_target, w_target = p.u_min, p.ut_target, p.w_target
-        inv_mn, inv_mt, inv_mr = p.inv_mn, p.inv_mt, p.inv_mr
-        v, omega, inv_mass, inv_inertia, r = b.v, b.omega, b.inv_mass, b.inv_inertia, b.r
-        line_v, line_inv_mass, seg_body = b.line_v, b.line_inv_mass, b.seg_body
-        nc = slots.shape[0]
-        change = 0.0
-        size = 0.0
-        sum_n = 0.0
-        du_max = 0.0
-        for k in range(nc):
-            c = slots[nc - 1 - k] if backward else slots[k]
-            d_n, d_t, d_s, n_new, t_new, s_new = _update(
-                c, i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min,
-                ut_target, w_target, inv_mn, inv_mt, inv_mr, v, omega, inv_mass, inv_inertia,
-                r, line_v, line_inv_mass, seg_body, relax)
-            ell = roll_length[c]
-            change += abs(d_n) + abs(d_t) + abs(d_s) / ell
-            size += abs(n_new) + abs(t_new) + abs(s_new) / ell
-            sum_n += n_new
-            du = max(abs(d_n) * inv_mn[c], abs(d_t) * inv_mt[c], abs(d_s) * inv_mr[c] * ell)
-            if du > du_max:
-                du_max = du
-        out[0] = change
-        out[1] = size
-        out[2] = sum_n
-        out[3] = du_max
-    return out[0], out[1], out[2], out[3]
+    nc = i.shape[0]
+    change = 0.0
+    size = 0.0
+    sum_n = 0.0
+    du_max = 0.0
+    for k in range(nc):
+        c = nc - 1 - k if backward else k
+        if not active[c]:
+            continue
+        a = i[c]
+        o = j[c]
+        nx = normal[c, 0]
+        ny = normal[c, 1]
+        disk_pair = kind[c] == DISK_DISK
+        body = seg_body[o] if not disk_pair else 0
+        n_old = impulse[c, 0]
+        t_old = impulse[c, 1]
+        s_old = impulse[c, 2]
+        # relative velocity (2.17–2.27), t = (n_y, −n_x)
+        if disk_pair:
+            dvx = v[a, 0] - v[o, 0]
+            dvy = v[a, 1] - v[o, 1]
+            spin = omega[a] * r[a] + omega[o] * r[o]
+        else:
+            dvx = v[a, 0] - line_v[body, 0]
+            dvy = v[a, 1] - line_v[body, 1]
+            spin = omega[a] * r[a]
+        un = dvx * nx + dvy * ny
+        ut = dvx * ny - dvy * nx + spin
+        # normal
+        n_new = n_old + relax * (u_min[c] - un) / inv_mn[c]
+        if n_new < -tensile[c]:
+            n_new = -tensile[c]
+        bound = n_new + tensile[c]
+        # tangential (u_t unchanged by the normal impulse)
+        t_max = mu_s[c] * bound
+        t_new = t_old + relax * (ut_target[c] - ut) / inv_mt[c]
+        if t_new > t_max:
+            t_new = t_max
+        elif t_new < -t_max:
+            t_new = -t_max
+        d_t = t_new - t_old
+        # rolling: the spins after the tangential update
+        if disk_pair:
+            w = omega[a] - omega[o] + d_t * (r[a] * inv_inertia[a] - r[o] * inv_inertia[o])
+        else:
+            w = omega[a] + d_t * r[a] * inv_inertia[a]
+        s_max = mu_r[c] * roll_length[c] * bound
+        s_new = s_old + relax * (w_target[c] - w) / inv_mr[c]
+        if s_new > s_max:
+            s_new = s_max
+        elif s_new < -s_max:
+            s_new = -s_max
+        d_n = n_new - n_old
+        d_s = s_new - s_old
+        # apply (d_n n + d_t t, moment d_s) to a and the opposite to o
+        px = d_n * nx + d_t * ny
+        py = d_n * ny - d_t * nx
+        v[a, 0] += inv_mass[a] * px
+        v[a, 1] += inv_mass[a] * py
+        omega[a] += inv_inertia[a] * (r[a] * d_t + d_s)
+        if disk_pair:
+            v[o, 0] -= inv_mass[o] * px
+            v[o, 1] -= inv_mass[o] * py
+            omega[o] += inv_inertia[o] * (r[o] * d_t - d_s)
+        else:
+            line_v[body, 0] -= line_inv_mass[body, 0] * px
+            line_v[body, 1] -= line_inv_mass[body, 1] * py
+        impulse[c, 0] = n_new
+        impulse[c, 1] = t_new
+        impulse[c, 2] = s_new
+        ell = roll_length[c]
+        change += abs(d_n) + abs(d_t) + abs(d_s) / ell
+        size += abs(n_new) + abs(t_new) + abs(s_new) / ell
+        sum_n += n_new
+        du = max(abs(d_n) * inv_mn[c], abs(d_t) * inv_mt[c], abs(d_s) * inv_mr[c] * ell)
+        if du > du_max:
+            du_max = du
+    return change, size, sum_n, du_max
+
+
+@njit(cache=True)
+def _sweep(p, b, backward, relax):
+    """:func:`_sweep_arrays` on the NamedTuples (one call a sweep)."""
+    return _sweep_arrays(p.i, p.j, p.kind, p.normal, p.impulse, p.mu_s, p.mu_r, p.roll_length,
+                         p.tensile, p.u_min, p.ut_target, p.w_target, p.active, p.inv_mn,
+                         p.inv_mt, p.inv_mr, b.v, b.omega, b.inv_mass, b.inv_inertia, b.r,
+                         b.line_v, b.line_inv_mass, b.seg_body, backward, relax)
 
 
 @njit(cache=True)
@@ -329,14 +396,14 @@ def solve(p, b, params):
 
     Returns (sweeps, final measure, converged). A NaN measure stops the sweeps (not converged).
     """
-    slots = np.flatnonzero(p.active)  # the active contacts, in contact order
+    nc = p.i.shape[0]
     sweeps = 0
     measure = 0.0
-    converged = slots.shape[0] == 0
+    converged = nc == 0
     previous_sum_n = 0.0
     while not converged and sweeps < params.max_sweeps:
         backward = params.symmetric and (sweeps % 2 == 1)
-        change, size, sum_n, du_max = _sweep(p, b, slots, backward, params.relaxation)
+        change, size, sum_n, du_max = _sweep(p, b, backward, params.relaxation)
         sweeps += 1
         measure, previous_sum_n = sweep_measure(params.measure, change, size, sum_n, du_max,
                                                 previous_sum_n)
