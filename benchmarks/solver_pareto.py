@@ -62,7 +62,7 @@ def figure(result: dict, path: Path) -> None:
 @click.option("--out", default="docs/figures/benchmarks", show_default=True, type=click.Path())
 def main(n_disks, start, tolerances, reference, steps, out):
     tols = tuple(float(t) for t in tolerances.split(","))
-    bench.warm_up()
+    bench.warm_up(bench.SOLVERS)
     t0 = time.perf_counter()
     points, ref = bench.solver_comparison(n_disks, tolerances=tols, reference=reference,
                                           steps=steps, cold_start=start == "cold")

@@ -122,10 +122,15 @@ def _timed_run(sim, steps: int):
     return rows, timers, total, sim.contact_updates - updates0, sim.nonconverged_steps - nonconverged0
 
 
-def warm_up() -> None:
-    """Compile (or load from the cache) every kernel on a tiny pile, so timings exclude it."""
+def warm_up(variants=("gauss_seidel",)) -> None:
+    """Compile (or load from the cache) every kernel of the solver ``variants`` (of
+    :data:`SOLVERS`) on a tiny pile, so timings exclude it."""
     sim = bench_pile(50, settle_steps=3)
-    _timed_run(sim, 2)
+    start = sim.state_dict()
+    for variant in variants:
+        sim.load_state_dict(start)
+        sim.solver = solver_settings(variant, 1e-3, 100)
+        _timed_run(sim, 2)
 
 
 def bench_size(n: int, steps: int = 20, tolerance: float = 1e-3, settle_steps: int = 50,
@@ -306,7 +311,7 @@ def run_benchmarks(sizes=SIZES, steps: int = 20, tolerance: float = 1e-3,
     import platform
 
     t0 = time.perf_counter()
-    warm_up()
+    warm_up((method,) + (SOLVERS if solvers_size else ()))
     results = []
     for n in sizes:
         res = bench_size(n, steps=steps_for(n, steps), tolerance=tolerance, method=method)

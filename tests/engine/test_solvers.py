@@ -162,3 +162,29 @@ def test_serial_sweeps_are_unchanged_by_the_other_methods(bonded_pile):
     first = sim.contacts.impulse.copy()
     run_from(sim, state, settings, 3)
     assert np.array_equal(first, sim.contacts.impulse)
+
+
+def _bonded_gaps(sim):
+    c = sim.contacts
+    bonded = c.bond >= 0
+    return c.key[bonded], c.gap[bonded], sim.bonds.length[c.bond[bonded]]
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_converged_step_keeps_bonded_pairs_at_their_distance(bonded_pile, method):
+    """The stopping rule bounds what the run depends on: a bonded contact's law is ū_n = 0
+    (2.70), so its gap moves only by the velocity error the solver leaves. At 1e-5 m/s over
+    100 steps of 1 ms that is ≈ 1e-6 m per contact of a chain; asserted: every bonded pair
+    that stays bonded drifts by < 1 % of ε_n ℓ (2e-4 ℓ, the rupture distance in traction)."""
+    sim, state, _ = bonded_pile
+    run_from(sim, state, velocity_solver(method, 1e-5), 1)
+    key0, gap0, length = _bonded_gaps(sim)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        rows = [sim.step() for _ in range(100)]
+    assert all(r.converged for r in rows)
+    key1, gap1, _ = _bonded_gaps(sim)
+    common, a, b = np.intersect1d(key0, key1, return_indices=True)
+    assert len(common) > 0.9 * len(key0)  # the bonded packing holds
+    drift = np.abs(gap1[b] - gap0[a]) / length[a]
+    assert drift.max() < 0.01 * 0.02, f"largest drift {drift.max():.2e} ℓ"
