@@ -26,7 +26,7 @@ from numba import njit
 
 from slidesim.engine import coloured_gs
 from slidesim.engine.mprgp import _incidence, _scatter
-from slidesim.engine.nlgs import _sweep, sweep_measure
+from slidesim.engine.nlgs import sweep_measure, sweep_over
 
 DEPTH = 5
 """m, the sweeps combined by one extrapolation."""
@@ -103,7 +103,7 @@ def solve(p, b, params, coloured):
         offsets = coloured_gs.block_offsets(colour_ptr)
         partial = np.zeros((max(offsets[-1], 1), 4))
     else:
-        order = slots
+        order = np.arange(p.i.shape[0])  # contact order, as the serial sweep
         colour_ptr = np.zeros(2, np.int64)
         offsets = np.zeros(2, np.int64)
         partial = np.zeros((1, 4))
@@ -134,7 +134,8 @@ def solve(p, b, params, coloured):
                                                              backward, params.relaxation,
                                                              partial)
         else:
-            change, total, sum_n, du_max = _sweep(p, b, backward, params.relaxation)
+            change, total, sum_n, du_max = sweep_over(order, 0, order.shape[0], p, b,
+                                                     backward, params.relaxation)
         sweeps += 1
         measure, previous_sum_n = sweep_measure(params.measure, change, total, sum_n, du_max,
                                                 previous_sum_n)

@@ -2,7 +2,7 @@
 cores.
 
 Two contacts that share no body can be solved at the same time: their local problems
-(:func:`slidesim.engine.nlgs._update`, eqs. 2.40–2.42, 2.64–2.67, 2.70) read and write
+(:func:`slidesim.engine.nlgs.sweep_range`, eqs. 2.40–2.42, 2.64–2.67, 2.70) read and write
 disjoint velocities. The contacts are coloured greedily (in contact order, each takes the
 lowest colour that neither of its bodies has yet) and a sweep visits the colours one after the
 other, the contacts of a colour in parallel (``prange``). A line body with an imposed velocity
@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from slidesim.engine.nlgs import _update, sweep_measure
+from slidesim.engine.nlgs import sweep_measure, sweep_over
 from slidesim.state import DISK_DISK
 
 MAX_COLOURS = 63
@@ -83,29 +83,9 @@ def colour_contacts(i, j, kind, active, seg_body, line_inv_mass, n_disks):
 @njit(inline="always")
 def _block(q, start, stop, order, p, b, relax, partial, block0):
     """Solve block q of the colour order[start:stop]; its sums go to partial[block0 + q]."""
-    i, j, kind, normal, impulse = p.i, p.j, p.kind, p.normal, p.impulse
-    mu_s, mu_r, roll_length, tensile = p.mu_s, p.mu_r, p.roll_length, p.tensile
-    u_min, ut_target, w_target = p.u_min, p.ut_target, p.w_target
-    inv_mn, inv_mt, inv_mr = p.inv_mn, p.inv_mt, p.inv_mr
-    v, omega, inv_mass, inv_inertia, r = b.v, b.omega, b.inv_mass, b.inv_inertia, b.r
-    line_v, line_inv_mass, seg_body = b.line_v, b.line_inv_mass, b.seg_body
-    change = 0.0
-    size = 0.0
-    sum_n = 0.0
-    du_max = 0.0
-    for e in range(start + q * BLOCK, min(stop, start + (q + 1) * BLOCK)):
-        c = order[e]
-        d_n, d_t, d_s, n_new, t_new, s_new = _update(
-            c, i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min,
-            ut_target, w_target, inv_mn, inv_mt, inv_mr, v, omega, inv_mass, inv_inertia,
-            r, line_v, line_inv_mass, seg_body, relax)
-        ell = roll_length[c]
-        change += abs(d_n) + abs(d_t) + abs(d_s) / ell
-        size += abs(n_new) + abs(t_new) + abs(s_new) / ell
-        sum_n += n_new
-        du = max(abs(d_n) * inv_mn[c], abs(d_t) * inv_mt[c], abs(d_s) * inv_mr[c] * ell)
-        if du > du_max:
-            du_max = du
+    first = start + q * BLOCK
+    change, size, sum_n, du_max = sweep_over(order, first, min(stop, first + BLOCK), p, b,
+                                             False, relax)
     partial[block0 + q, 0] = change
     partial[block0 + q, 1] = size
     partial[block0 + q, 2] = sum_n
@@ -133,30 +113,6 @@ def _colours_one_thread(colours, colour_ptr, offsets, order, p, b, relax, partia
 
 
 @njit(cache=True)
-def _serial_pass(start, stop, order, p, b, relax, backward):
-    """The serial tail: contacts that conflict through a moving line, one after the other."""
-    change = 0.0
-    size = 0.0
-    sum_n = 0.0
-    du_max = 0.0
-    for k in range(stop - start):
-        c = order[stop - 1 - k] if backward else order[start + k]
-        d_n, d_t, d_s, _, _, _ = _update(c, p.i, p.j, p.kind, p.normal, p.impulse, p.mu_s, p.mu_r,
-                                p.roll_length, p.tensile, p.u_min, p.ut_target, p.w_target,
-                                p.inv_mn, p.inv_mt, p.inv_mr, b.v, b.omega, b.inv_mass,
-                                b.inv_inertia, b.r, b.line_v, b.line_inv_mass, b.seg_body,
-                                relax)
-        ell = p.roll_length[c]
-        change += abs(d_n) + abs(d_t) + abs(d_s) / ell
-        size += abs(p.impulse[c, 0]) + abs(p.impulse[c, 1]) + abs(p.impulse[c, 2]) / ell
-        sum_n += p.impulse[c, 0]
-        du = max(abs(d_n) * p.inv_mn[c], abs(d_t) * p.inv_mt[c], abs(d_s) * p.inv_mr[c] * ell)
-        if du > du_max:
-            du_max = du
-    return change, size, sum_n, du_max
-
-
-@njit(cache=True)
 def block_offsets(colour_ptr):
     n_groups = colour_ptr.shape[0] - 1
     offsets = np.zeros(n_groups + 1, np.int64)
@@ -168,12 +124,12 @@ def block_offsets(colour_ptr):
 @njit(cache=True)
 def sweep(order, colour_ptr, offsets, p, b, backward, relax, partial):
     """One coloured sweep (colours in reverse if ``backward``); returns the sums of
-    :func:`slidesim.engine.nlgs._sweep`, added in a fixed order."""
+    :func:`slidesim.engine.nlgs.sweep_range`, added in a fixed order."""
     n_colours = colour_ptr.shape[0] - 2
     tail = (0.0, 0.0, 0.0, 0.0)
     if backward:
-        tail = _serial_pass(colour_ptr[n_colours], colour_ptr[n_colours + 1], order, p, b,
-                            relax, True)
+        tail = sweep_over(order, colour_ptr[n_colours], colour_ptr[n_colours + 1], p, b, True,
+                          relax)
     small = np.empty(n_colours, np.int64)  # a run of small colours, swept in one launch
     n_small = 0
     for k in range(n_colours):
@@ -192,8 +148,8 @@ def sweep(order, colour_ptr, offsets, p, b, backward, relax, partial):
     if n_small:
         _colours_one_thread(small[:n_small], colour_ptr, offsets, order, p, b, relax, partial)
     if not backward:
-        tail = _serial_pass(colour_ptr[n_colours], colour_ptr[n_colours + 1], order, p, b,
-                            relax, False)
+        tail = sweep_over(order, colour_ptr[n_colours], colour_ptr[n_colours + 1], p, b, False,
+                          relax)
     change, size, sum_n, du_max = tail
     for q in range(offsets[n_colours]):
         change += partial[q, 0]

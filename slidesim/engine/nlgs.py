@@ -149,100 +149,19 @@ def prepare_local_problems(p, b, v_minus, omega_minus, line_v_minus, gap, bonded
              bonded, rest, dt, theta)
 
 
-@njit(inline="always")
-def _update(c, i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min, ut_target,
-            w_target, inv_mn, inv_mt, inv_mr, v, omega, inv_mass, inv_inertia, r, line_v,
-            line_inv_mass, seg_body, relax):
-    """The local solution of contact c with the others frozen, applied to its two bodies;
-    returns the impulse changes (d_n, d_t, d_s) and the new impulses (N, T, S). Inlined in the sweeps (a call per contact
-    would cost more than the arithmetic).
-
-    For each contact, with the others frozen (u = current relative velocity):
-      N = N_old + m_n (u_min − u_n), projected on N ≥ −N_a            (2.40, 2.70)
-      T = T_old + m_t (u_t* − u_t), projected on |T| ≤ μ_s (N + N_a)   (2.41–2.42)
-      S = S_old + m_r (w* − w),     projected on |S| ≤ μ_r ℓ (N + N_a) (2.66–2.67)
-    With ``relax`` = ω ≠ 1 each unprojected correction is multiplied by ω before its
-    projection (projected successive over-relaxation; ω = 1 is the exact local solution).
-    T is solved after N (N passes through the centres, so it does not change u_t), S after T
-    (T changes the spins, hence w).
-    """
-    a = i[c]
-    o = j[c]
-    nx = normal[c, 0]
-    ny = normal[c, 1]
-    disk_pair = kind[c] == DISK_DISK
-    body = seg_body[o] if not disk_pair else 0
-    n_old = impulse[c, 0]
-    t_old = impulse[c, 1]
-    s_old = impulse[c, 2]
-    # relative velocity (2.17–2.27), t = (n_y, −n_x)
-    if disk_pair:
-        dvx = v[a, 0] - v[o, 0]
-        dvy = v[a, 1] - v[o, 1]
-        spin = omega[a] * r[a] + omega[o] * r[o]
-    else:
-        dvx = v[a, 0] - line_v[body, 0]
-        dvy = v[a, 1] - line_v[body, 1]
-        spin = omega[a] * r[a]
-    un = dvx * nx + dvy * ny
-    ut = dvx * ny - dvy * nx + spin
-    # normal
-    n_new = n_old + relax * (u_min[c] - un) / inv_mn[c]
-    if n_new < -tensile[c]:
-        n_new = -tensile[c]
-    bound = n_new + tensile[c]
-    # tangential (u_t unchanged by the normal impulse)
-    t_max = mu_s[c] * bound
-    t_new = t_old + relax * (ut_target[c] - ut) / inv_mt[c]
-    if t_new > t_max:
-        t_new = t_max
-    elif t_new < -t_max:
-        t_new = -t_max
-    d_t = t_new - t_old
-    # rolling: the spins after the tangential update
-    if disk_pair:
-        w = omega[a] - omega[o] + d_t * (r[a] * inv_inertia[a] - r[o] * inv_inertia[o])
-    else:
-        w = omega[a] + d_t * r[a] * inv_inertia[a]
-    s_max = mu_r[c] * roll_length[c] * bound
-    s_new = s_old + relax * (w_target[c] - w) / inv_mr[c]
-    if s_new > s_max:
-        s_new = s_max
-    elif s_new < -s_max:
-        s_new = -s_max
-    d_n = n_new - n_old
-    d_s = s_new - s_old
-    # apply (d_n n + d_t t, moment d_s) to a and the opposite to o
-    px = d_n * nx + d_t * ny
-    py = d_n * ny - d_t * nx
-    v[a, 0] += inv_mass[a] * px
-    v[a, 1] += inv_mass[a] * py
-    omega[a] += inv_inertia[a] * (r[a] * d_t + d_s)
-    if disk_pair:
-        v[o, 0] -= inv_mass[o] * px
-        v[o, 1] -= inv_mass[o] * py
-        omega[o] += inv_inertia[o] * (r[o] * d_t - d_s)
-    else:
-        line_v[body, 0] -= line_inv_mass[body, 0] * px
-        line_v[body, 1] -= line_inv_mass[body, 1] * py
-    impulse[c, 0] = n_new
-    impulse[c, 1] = t_new
-    impulse[c, 2] = s_new
-    return d_n, d_t, d_s, n_new, t_new, s_new
-
-
 @njit(cache=True)
-def _sweep_arrays(i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile, u_min, ut_target,
-           w_target, active, inv_mn, inv_mt, inv_mr, v, omega, inv_mass, inv_inertia, r,
-           line_v, line_inv_mass, seg_body, backward, relax):
-    """One Gauss–Seidel sweep in contact order (reversed if ``backward``); returns (Σ|Δr|, Σ|r|, ΣN, max |Δu|) with r = (N, T, S/ℓ) and
-    |Δu| the change of a contact's relative velocity its update made (m/s).
+def sweep_range(order, start, stop, i, j, kind, normal, impulse, mu_s, mu_r, roll_length,
+                tensile, u_min, ut_target, w_target, active, inv_mn, inv_mt, inv_mr, v, omega,
+                inv_mass, inv_inertia, r, line_v, line_inv_mass, seg_body, backward, relax):
+    """Gauss–Seidel over the contacts order[start:stop] (reversed if ``backward``); returns
+    (Σ|Δr|, Σ|r|, ΣN, max |Δu|) with r = (N, T, S/ℓ) and |Δu| the change of a contact's
+    relative velocity its update made (m/s). A serial sweep is the whole contact list; the
+    coloured sweeps call it on blocks of one colour (:mod:`slidesim.engine.coloured_gs`).
 
     Plain arrays and the local solution written out in full: this is the hot loop, and
-    passing the NamedTuples to helper functions per contact costs more than the arithmetic.
-    The same local solution, as an inlined function, serves the parallel sweeps
-    (:func:`_update`): inlined in a plain loop like this one it costs 2.5× (6.1 against
-    2.5 ms a sweep of 33 000 contacts, measured), in a parallel loop's body it does not.
+    passing the NamedTuples to helper functions per contact costs more than the arithmetic
+    (the same solution as an inlined helper costs 2.5× here: 6.1 against 2.5 ms a sweep of
+    33 000 contacts, measured).
     For each contact, with the others frozen (u = current relative velocity):
       N = N_old + m_n (u_min − u_n), projected on N ≥ −N_a            (2.40, 2.70)
       T = T_old + m_t (u_t* − u_t), projected on |T| ≤ μ_s (N + N_a)   (2.41–2.42)
@@ -252,13 +171,12 @@ def _sweep_arrays(i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile,
     T is solved after N (N passes through the centres, so it does not change u_t), S after T
     (T changes the spins, hence w).
     """
-    nc = i.shape[0]
     change = 0.0
     size = 0.0
     sum_n = 0.0
     du_max = 0.0
-    for k in range(nc):
-        c = nc - 1 - k if backward else k
+    for k in range(stop - start):
+        c = order[stop - 1 - k] if backward else order[start + k]
         if not active[c]:
             continue
         a = i[c]
@@ -334,12 +252,13 @@ def _sweep_arrays(i, j, kind, normal, impulse, mu_s, mu_r, roll_length, tensile,
 
 
 @njit(cache=True)
-def _sweep(p, b, backward, relax):
-    """:func:`_sweep_arrays` on the NamedTuples (one call a sweep)."""
-    return _sweep_arrays(p.i, p.j, p.kind, p.normal, p.impulse, p.mu_s, p.mu_r, p.roll_length,
-                         p.tensile, p.u_min, p.ut_target, p.w_target, p.active, p.inv_mn,
-                         p.inv_mt, p.inv_mr, b.v, b.omega, b.inv_mass, b.inv_inertia, b.r,
-                         b.line_v, b.line_inv_mass, b.seg_body, backward, relax)
+def sweep_over(order, start, stop, p, b, backward, relax):
+    """:func:`sweep_range` on the NamedTuples (one call a sweep, or a block)."""
+    return sweep_range(order, start, stop, p.i, p.j, p.kind, p.normal, p.impulse, p.mu_s,
+                       p.mu_r, p.roll_length, p.tensile, p.u_min, p.ut_target, p.w_target,
+                       p.active, p.inv_mn, p.inv_mt, p.inv_mr, b.v, b.omega, b.inv_mass,
+                       b.inv_inertia, b.r, b.line_v, b.line_inv_mass, b.seg_body, backward,
+                       relax)
 
 
 @njit(cache=True)
@@ -397,13 +316,15 @@ def solve(p, b, params):
     Returns (sweeps, final measure, converged). A NaN measure stops the sweeps (not converged).
     """
     nc = p.i.shape[0]
+    order = np.arange(nc)  # contact order
     sweeps = 0
     measure = 0.0
     converged = nc == 0
     previous_sum_n = 0.0
     while not converged and sweeps < params.max_sweeps:
         backward = params.symmetric and (sweeps % 2 == 1)
-        change, size, sum_n, du_max = _sweep(p, b, backward, params.relaxation)
+        change, size, sum_n, du_max = sweep_over(order, 0, nc, p, b, backward,
+                                                 params.relaxation)
         sweeps += 1
         measure, previous_sum_n = sweep_measure(params.measure, change, size, sum_n, du_max,
                                                 previous_sum_n)
