@@ -174,6 +174,25 @@ def _force_error(key, force, key_ref, force_ref) -> float:
     return float(np.linalg.norm(diff) / ref) if ref > 0 else float("nan")
 
 
+def _steps_from(sim, start: dict, settings: SolverSettings, steps: int):
+    """Step ``sim`` ``steps`` times from the state ``start`` with ``settings``.
+
+    Returns (StepStats rows, timed seconds, non-converged steps, the floor's normal load
+    averaged over the steps (N; the pile is nearly, not exactly, static), the last step's
+    contact keys and forces)."""
+    sim.load_state_dict(start)
+    sim.solver = settings
+    timers: dict[str, float] = {}
+    nonconverged0 = sim.nonconverged_steps
+    rows, floors = [], []
+    for _ in range(steps):
+        rows.append(timed_step(sim, timers))
+        floors.append(sim.line_resultant("floor").normal)
+    _, key, force = _floor_and_forces(sim)
+    return (rows, sum(timers.values()), sim.nonconverged_steps - nonconverged0,
+            float(np.mean(floors)), key, force)
+
+
 def accuracy(n: int = 1000, tolerances=(1e-2, 1e-3, 1e-4), reference: float = 1e-6,
              steps: int = 10, settle_steps: int = 1000, seed: int = 0,
              max_sweeps: int = 20000, cold_start: bool = True
@@ -196,18 +215,8 @@ def accuracy(n: int = 1000, tolerances=(1e-2, 1e-3, 1e-4), reference: float = 1e
         start["contacts.impulse"][:] = 0.0
 
     def run_at(tol):
-        sim.load_state_dict(start)
-        sim.solver = replace(sim.solver, tolerance=tol, max_sweeps=max_sweeps)
-        timers: dict[str, float] = {}
-        nonconverged0 = sim.nonconverged_steps
-        rows, floors = [], []
-        for _ in range(steps):
-            rows.append(timed_step(sim, timers))
-            floors.append(sim.line_resultant("floor").normal)
-        _, key, force = _floor_and_forces(sim)
-        # the floor load averaged over the steps (the pile is nearly, not exactly, static)
-        return (rows, sum(timers.values()), sim.nonconverged_steps - nonconverged0,
-                float(np.mean(floors)), key, force)
+        return _steps_from(sim, start, replace(sim.solver, tolerance=tol, max_sweeps=max_sweeps),
+                           steps)
 
     rows, total, nonconv, floor_ref, key_ref, force_ref = run_at(reference)
     ref_line = AccuracyResult(reference, 1e3 * total / steps,
@@ -271,17 +280,10 @@ def solver_comparison(n: int = 4000, methods=SOLVERS,
         start["contacts.impulse"][:] = 0.0
 
     def run_at(variant, tol):
-        sim.load_state_dict(start)
-        sim.solver = solver_settings(variant, tol, max_sweeps)
-        timers: dict[str, float] = {}
-        nonconverged0 = sim.nonconverged_steps
-        rows, floors = [], []
-        for _ in range(steps):
-            rows.append(timed_step(sim, timers))
-            floors.append(sim.line_resultant("floor").normal)
-        _, key, force = _floor_and_forces(sim)
-        return (1e3 * sum(timers.values()) / steps, float(np.mean([s.sweeps for s in rows])),
-                sim.nonconverged_steps - nonconverged0, float(np.mean(floors)), key, force)
+        rows, total, nonconv, floor, key, force = _steps_from(
+            sim, start, solver_settings(variant, tol, max_sweeps), steps)
+        return (1e3 * total / steps, float(np.mean([s.sweeps for s in rows])), nonconv, floor,
+                key, force)
 
     ms, sweeps, nonconv, floor_ref, key_ref, force_ref = run_at("gauss_seidel", reference)
     ref_point = SolverPoint("gauss_seidel", reference, ms, sweeps, 0.0, 0.0, nonconv)
