@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from slidesim.engine import coloured_gs
-from slidesim.engine.mprgp import _incidence, _scatter
+from slidesim.engine.delassus import incidence, scatter
 from slidesim.engine.nlgs import sweep_measure, sweep_over
 
 DEPTH = 5
@@ -77,7 +77,7 @@ def solve(p, b, params, coloured):
     n_disks = b.v.shape[0]
     n_lines = b.line_v.shape[0]
     # v_free = v − M⁻¹ H r₀ is rebuilt below from the warm-started velocities
-    ptr, ent = _incidence(p.i, p.j, p.kind, b.seg_body, slots, n_disks, n_lines)
+    ptr, ent = incidence(p.i, p.j, p.kind, b.seg_body, slots, n_disks, n_lines)
     imp = np.empty((m, 3))
     for s in range(m):
         for k in range(3):
@@ -85,7 +85,7 @@ def solve(p, b, params, coloured):
     dv = np.zeros((n_disks, 2))
     dw = np.zeros(n_disks)
     dlv = np.zeros((n_lines, 2))
-    _scatter(imp, slots, p.i, p.j, p.kind, p.normal, b.seg_body, b.inv_mass, b.inv_inertia,
+    scatter(imp, slots, p.i, p.j, p.kind, p.normal, b.seg_body, b.inv_mass, b.inv_inertia,
              b.r, b.line_inv_mass, ptr, ent, dv, dw, dlv)
     v_free = b.v - dv
     w_free = b.omega - dw
@@ -205,7 +205,7 @@ def solve(p, b, params, coloured):
                 x[q] -= d_g[a, q] * ga
         _project_and_store(x, slots, scale, p, imp)
         _flat(p.impulse, slots, scale, x)  # the projected point is where the next sweep starts
-        _scatter(imp, slots, p.i, p.j, p.kind, p.normal, b.seg_body, b.inv_mass,
+        scatter(imp, slots, p.i, p.j, p.kind, p.normal, b.seg_body, b.inv_mass,
                  b.inv_inertia, b.r, b.line_inv_mass, ptr, ent, dv, dw, dlv)
         for d in range(n_disks):
             b.v[d, 0] = v_free[d, 0] + dv[d, 0]

@@ -22,160 +22,30 @@ scaled by the diagonal of W (Jacobi preconditioning that keeps the bounds a box)
 sweep carries a correction about one contact further per sweep; conjugate gradients carry it
 over the whole force chain in about √κ iterations.
 
-Cost unit: one product W p (an impulse-to-velocity scatter over bodies, a velocity-to-contact
-gather over contacts), about one Gauss–Seidel sweep. Both run over the cores with ``prange``;
-every sum has a fixed order (by body, through a body-to-contact incidence list, and by fixed
-blocks for the dot products), so the result is bit-identical for any thread count.
+Cost unit: one product W p (:mod:`slidesim.engine.delassus`: an impulse-to-velocity scatter
+over bodies, a velocity-to-contact gather over contacts), about one Gauss–Seidel sweep, on all
+cores and the same bits for any thread count.
 
-Stopping rule: the largest projected gradient over the contacts, in m/s (how far any relative
-velocity is from what its law allows), below the tolerance.
+Stopping rule: the natural-map residual max |r − P(r − g)| over the contacts, in m/s (how far
+any relative velocity is from what its law allows, with the thresholds of the current N), below
+the tolerance; each frozen-threshold solve stops on its projected gradient.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
-from slidesim.state import DISK_DISK
+from slidesim.engine.delassus import (active_slots, apply_scaled, dot, gather, incidence,
+                                      scatter)
 
 GAMMA = 1.0
 """Proportioning constant Γ of MPRGP (Dostál recommends 1)."""
-BLOCK = 2048
-"""Entries per partial sum of a dot product: fixed blocks keep sums thread-count independent."""
 INNER_FRACTION = 0.1
 """Each frozen-threshold solve stops at this fraction of the residual it started from (or at
 the tolerance): the thresholds μ(N + N_a) it freezes are only that accurate."""
 NORM_ITERATIONS = 8
 """Power iterations estimating ‖A‖ for the expansion step length ᾱ = 1.9/‖A‖."""
-
-
-@njit(cache=True)
-def _active_slots(active):
-    return np.flatnonzero(active).astype(np.int64)
-
-
-@njit(cache=True)
-def _incidence(i, j, kind, seg_body, slots, n_disks, n_lines):
-    """Body-to-contact incidence (CSR): for body b (disks, then lines) the entries
-    ent[ptr[b]:ptr[b+1]] = 2·slot + side, side 0 for the contact's first body, 1 its second."""
-    n_bodies = n_disks + n_lines
-    count = np.zeros(n_bodies + 1, np.int64)
-    for s in range(slots.shape[0]):
-        c = slots[s]
-        count[i[c] + 1] += 1
-        if kind[c] == DISK_DISK:
-            count[j[c] + 1] += 1
-        else:
-            count[n_disks + seg_body[j[c]] + 1] += 1
-    ptr = np.cumsum(count)
-    fill = ptr[:-1].copy()
-    ent = np.empty(ptr[-1], np.int64)
-    for s in range(slots.shape[0]):
-        c = slots[s]
-        ent[fill[i[c]]] = 2 * s
-        fill[i[c]] += 1
-        second = j[c] if kind[c] == DISK_DISK else n_disks + seg_body[j[c]]
-        ent[fill[second]] = 2 * s + 1
-        fill[second] += 1
-    return ptr, ent
-
-
-@njit(cache=True, parallel=True)
-def _scatter(imp, slots, i, j, kind, normal, seg_body, inv_mass, inv_inertia, r, line_inv_mass,
-             ptr, ent, dv, dw, dlv):
-    """Body velocities of the contact impulses imp (m, 3): dv = M⁻¹ H imp (the sums of
-    2.17–2.27's transposes), per body over its incidence list (parallel, fixed order)."""
-    n_disks = dv.shape[0]
-    n_bodies = ptr.shape[0] - 1
-    for b in prange(n_bodies):
-        px = 0.0
-        py = 0.0
-        mom = 0.0
-        for e in range(ptr[b], ptr[b + 1]):
-            s = ent[e] >> 1
-            side = ent[e] & 1
-            c = slots[s]
-            nx = normal[c, 0]
-            ny = normal[c, 1]
-            n_ = imp[s, 0]
-            t_ = imp[s, 1]
-            fx = n_ * nx + t_ * ny
-            fy = n_ * ny - t_ * nx
-            if side == 0:
-                px += fx
-                py += fy
-                mom += r[b] * t_ + imp[s, 2]
-            else:
-                px -= fx
-                py -= fy
-                if b < n_disks:
-                    mom += r[b] * t_ - imp[s, 2]
-        if b < n_disks:
-            dv[b, 0] = inv_mass[b] * px
-            dv[b, 1] = inv_mass[b] * py
-            dw[b] = inv_inertia[b] * mom
-        else:
-            line = b - n_disks
-            dlv[line, 0] = line_inv_mass[line, 0] * px
-            dlv[line, 1] = line_inv_mass[line, 1] * py
-
-
-@njit(cache=True, parallel=True)
-def _gather(v, w, lv, slots, i, j, kind, normal, seg_body, r, out):
-    """Relative velocities (u_n, u_t, ω_rel) of the contacts (2.17–2.27), t = (n_y, −n_x)."""
-    for s in prange(slots.shape[0]):
-        c = slots[s]
-        a = i[c]
-        o = j[c]
-        nx = normal[c, 0]
-        ny = normal[c, 1]
-        if kind[c] == DISK_DISK:
-            dvx = v[a, 0] - v[o, 0]
-            dvy = v[a, 1] - v[o, 1]
-            spin = w[a] * r[a] + w[o] * r[o]
-            rel = w[a] - w[o]
-        else:
-            body = seg_body[o]
-            dvx = v[a, 0] - lv[body, 0]
-            dvy = v[a, 1] - lv[body, 1]
-            spin = w[a] * r[a]
-            rel = w[a]
-        out[s, 0] = dvx * nx + dvy * ny
-        out[s, 1] = dvx * ny - dvy * nx + spin
-        out[s, 2] = rel
-
-
-@njit(cache=True, parallel=True)
-def _dot(a, b):
-    """Σ a·b over flat arrays, in fixed blocks (the same sum for any thread count)."""
-    n = a.shape[0]
-    nblk = (n + BLOCK - 1) // BLOCK
-    part = np.zeros(nblk)
-    for k in prange(nblk):
-        acc = 0.0
-        for q in range(k * BLOCK, min(n, (k + 1) * BLOCK)):
-            acc += a[q] * b[q]
-        part[k] = acc
-    total = 0.0
-    for k in range(nblk):
-        total += part[k]
-    return total
-
-
-@njit(cache=True)
-def _apply(x, sc, slots, p, b, ptr, ent, dv, dw, dlv, u, out):
-    """out = A x = S W S x (flat, 3m), S = diag(sc); dv, dw, dlv, u are work arrays."""
-    m = slots.shape[0]
-    imp = u  # reuse u (m, 3) as the impulse buffer, then as the velocity buffer
-    for s in range(m):
-        for k in range(3):
-            imp[s, k] = x[3 * s + k] * sc[3 * s + k]
-    _scatter(imp, slots, p.i, p.j, p.kind, p.normal, b.seg_body, b.inv_mass, b.inv_inertia, b.r,
-             b.line_inv_mass, ptr, ent, dv, dw, dlv)
-    _gather(dv, dw, dlv, slots, p.i, p.j, p.kind, p.normal, b.seg_body, b.r, u)
-    for s in range(m):
-        for k in range(3):
-            out[3 * s + k] = u[s, k] * sc[3 * s + k]
 
 
 @njit(cache=True)
@@ -262,7 +132,7 @@ def _bounds(y, sc, slots, p, lo, hi):
 
 @njit(cache=True)
 def _gradient(y, rhs, sc, slots, p, b, ptr, ent, dv, dw, dlv, u, g):
-    _apply(y, sc, slots, p, b, ptr, ent, dv, dw, dlv, u, g)
+    apply_scaled(y, sc, slots, p, b, ptr, ent, dv, dw, dlv, u, g)
     for q in range(g.shape[0]):
         g[q] -= rhs[q]
 
@@ -278,13 +148,13 @@ def _norm_estimate(sc, slots, p, b, ptr, ent, dv, dw, dlv, u, n_iter):
     ax = np.empty(size)
     lam = 1.0
     for _ in range(n_iter):
-        nrm = np.sqrt(_dot(x, x))
+        nrm = np.sqrt(dot(x, x))
         if nrm == 0.0:
             break
         for q in range(size):
             x[q] /= nrm
-        _apply(x, sc, slots, p, b, ptr, ent, dv, dw, dlv, u, ax)
-        lam = np.sqrt(_dot(ax, ax))
+        apply_scaled(x, sc, slots, p, b, ptr, ent, dv, dw, dlv, u, ax)
+        lam = np.sqrt(dot(ax, ax))
         x, ax = ax, x
     return max(lam, 1.0)
 
@@ -297,13 +167,13 @@ def solve(p, b, tolerance, max_iterations):
     (zero on inactive contacts); on return the velocities are v⁺ and p.impulse the solution.
     Returns (products W p done, largest velocity residual in m/s, converged).
     """
-    slots = _active_slots(p.active)
+    slots = active_slots(p.active)
     m = slots.shape[0]
     n_disks = b.v.shape[0]
     n_lines = b.line_v.shape[0]
     if m == 0:
         return 0, 0.0, True
-    ptr, ent = _incidence(p.i, p.j, p.kind, b.seg_body, slots, n_disks, n_lines)
+    ptr, ent = incidence(p.i, p.j, p.kind, b.seg_body, slots, n_disks, n_lines)
     dv = np.zeros((n_disks, 2))
     dw = np.zeros(n_disks)
     dlv = np.zeros((n_lines, 2))
@@ -320,7 +190,7 @@ def solve(p, b, tolerance, max_iterations):
         for k in range(3):
             y[3 * s + k] = p.impulse[c, k] / sc[3 * s + k]
     # rhs = S (u* − u_free)
-    _gather(b.v, b.omega, b.line_v, slots, p.i, p.j, p.kind, p.normal, b.seg_body, b.r, u)
+    gather(b.v, b.omega, b.line_v, slots, p.i, p.j, p.kind, p.normal, b.seg_body, b.r, u)
     for s in range(m):
         c = slots[s]
         rhs[3 * s] = (p.u_min[c] - u[s, 0]) * sc[3 * s]
@@ -360,19 +230,19 @@ def solve(p, b, tolerance, max_iterations):
             if _velocity_residual(phi, beta, sc) < inner_tolerance:
                 break
             if beta_sq <= GAMMA * GAMMA * phit_phi:
-                _apply(pdir, sc, slots, p, b, ptr, ent, dv, dw, dlv, u, ap)
+                apply_scaled(pdir, sc, slots, p, b, ptr, ent, dv, dw, dlv, u, ap)
                 products += 1
-                pap = _dot(pdir, ap)
+                pap = dot(pdir, ap)
                 if not pap > 0.0:
                     break
-                a_cg = _dot(g, pdir) / pap
+                a_cg = dot(g, pdir) / pap
                 a_f = _max_step(y, pdir, lo, hi)
                 if a_cg <= a_f:  # conjugate gradient step
                     for q in range(size):
                         y[q] -= a_cg * pdir[q]
                         g[q] -= a_cg * ap[q]
                     beta_sq, phit_phi = _split(y, g, lo, hi, alpha_bar, phi, beta)
-                    gam = _dot(phi, ap) / pap
+                    gam = dot(phi, ap) / pap
                     for q in range(size):
                         pdir[q] = phi[q] - gam * pdir[q]
                 else:  # expansion step: to the boundary, then a projected gradient step
@@ -390,12 +260,12 @@ def solve(p, b, tolerance, max_iterations):
                     for q in range(size):
                         pdir[q] = phi[q]
             else:  # proportioning step: release bounds along the chopped gradient
-                _apply(beta, sc, slots, p, b, ptr, ent, dv, dw, dlv, u, ap)
+                apply_scaled(beta, sc, slots, p, b, ptr, ent, dv, dw, dlv, u, ap)
                 products += 1
-                bab = _dot(beta, ap)
+                bab = dot(beta, ap)
                 if not bab > 0.0:
                     break
-                a_p = min(_dot(g, beta) / bab, _max_step(y, beta, lo, hi))
+                a_p = min(dot(g, beta) / bab, _max_step(y, beta, lo, hi))
                 for q in range(size):
                     y[q] -= a_p * beta[q]
                     g[q] -= a_p * ap[q]
@@ -412,7 +282,7 @@ def solve(p, b, tolerance, max_iterations):
         for k in range(3):
             u[s, k] = y[3 * s + k] * sc[3 * s + k]
             p.impulse[c, k] = u[s, k]
-    _scatter(u, slots, p.i, p.j, p.kind, p.normal, b.seg_body, b.inv_mass, b.inv_inertia, b.r,
+    scatter(u, slots, p.i, p.j, p.kind, p.normal, b.seg_body, b.inv_mass, b.inv_inertia, b.r,
              b.line_inv_mass, ptr, ent, dv, dw, dlv)
     for d in range(n_disks):
         b.v[d, 0] += dv[d, 0]
