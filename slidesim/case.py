@@ -383,6 +383,12 @@ class SolverSpec(_Strict):
         "(projected conjugate gradient on all cores; needs convergence max_velocity_change). "
         "docs/engine.md, \"Solvers\"; speed and error in docs/benchmarks.md.",
     )
+    acceleration: Literal["none", "anderson"] = Field(
+        default="none",
+        description="Anderson extrapolation of the Gauss–Seidel sweeps (either Gauss–Seidel "
+        "method; same laws, measure and stopping rule): none or anderson "
+        "(docs/engine.md, \"Solvers\").",
+    )
 
 
 class DepositionSpec(_Strict):
@@ -1186,6 +1192,13 @@ def _check_solver_run(case: Case, problems: list[Problem]) -> None:
             f"{case.solver.convergence}",
             "set solver.convergence: max_velocity_change (tolerance in m/s) or use "
             "method gauss_seidel",
+        ))
+    if case.solver.method == "mprgp" and case.solver.acceleration != "none":
+        problems.append(Problem(
+            "solver.acceleration",
+            "anderson accelerates the Gauss–Seidel sweeps; mprgp is a conjugate gradient "
+            "already",
+            "set solver.acceleration: none, or method gauss_seidel / coloured_gauss_seidel",
         ))
     if case.solver.min_sweeps > case.solver.max_sweeps:
         problems.append(Problem(

@@ -221,6 +221,9 @@ def test_every_problem_is_reported_at_once():
          "exceeds max_sweeps = 200"),
         (lambda d: d["solver"].update(method="mprgp"), "solver.method",
          "largest contact-law violation in m/s"),
+        (lambda d: d["solver"].update(method="mprgp", convergence="max_velocity_change",
+                                      acceleration="anderson"), "solver.acceleration",
+         "mprgp is a conjugate gradient already"),
     ],
 )
 def test_more_cross_field_errors(edit, path, needle):
