@@ -174,6 +174,19 @@ def _force_error(key, force, key_ref, force_ref) -> float:
     return float(np.linalg.norm(diff) / ref) if ref > 0 else float("nan")
 
 
+def _settled_start(n: int, seed: int, settle_steps: int, steps_at_1e3: int, cold_start: bool,
+                   **pile):
+    """A settled pile (``settle_steps`` at 1e-2, then ``steps_at_1e3`` at 1e-3), its state to
+    restart from (warm-start impulses cleared with ``cold_start``) and its weight (N)."""
+    sim = bench_pile(n, seed=seed, settle_steps=settle_steps, **pile)
+    sim.solver = replace(sim.solver, tolerance=1e-3)
+    sim.run(steps=steps_at_1e3)
+    start = sim.state_dict()
+    if cold_start:
+        start["contacts.impulse"][:] = 0.0
+    return sim, start, float(np.sum(sim.disks.mass)) * 9.81
+
+
 def _steps_from(sim, start: dict, settings: SolverSettings, steps: int):
     """Step ``sim`` ``steps`` times from the state ``start`` with ``settings``.
 
@@ -206,13 +219,8 @@ def accuracy(n: int = 1000, tolerances=(1e-2, 1e-3, 1e-4), reference: float = 1e
     converged and every tolerance stops after ``min_sweeps``). Returns the results per
     tolerance and the reference's own line.
     """
-    sim = bench_pile(n, seed=seed, settle_steps=settle_steps, max_sweeps=max_sweeps)
-    sim.solver = replace(sim.solver, tolerance=1e-3)
-    sim.run(steps=100)
-    weight = float(np.sum(sim.disks.mass)) * 9.81
-    start = sim.state_dict()
-    if cold_start:
-        start["contacts.impulse"][:] = 0.0
+    sim, start, weight = _settled_start(n, seed, settle_steps, 100, cold_start,
+                                        max_sweeps=max_sweeps)
 
     def run_at(tol):
         return _steps_from(sim, start, replace(sim.solver, tolerance=tol, max_sweeps=max_sweeps),
@@ -271,13 +279,7 @@ def solver_comparison(n: int = 4000, methods=SOLVERS,
     impulses (the force network is built from zero: the hard case); without it the pile is
     stepped on from its settled, warm-started state.
     """
-    sim = bench_pile(n, seed=seed, settle_steps=50)
-    sim.solver = replace(sim.solver, tolerance=1e-3)
-    sim.run(steps=20)
-    weight = float(np.sum(sim.disks.mass)) * 9.81
-    start = sim.state_dict()
-    if cold_start:
-        start["contacts.impulse"][:] = 0.0
+    sim, start, weight = _settled_start(n, seed, 50, 20, cold_start)
 
     def run_at(variant, tol):
         rows, total, nonconv, floor, key, force = _steps_from(

@@ -25,16 +25,15 @@ import numpy as np
 
 from slidesim.engine.detect import Detector
 from slidesim.engine.nlgs import MEASURES
-
-METHODS = ("gauss_seidel", "coloured_gauss_seidel", "mprgp")
-"""Contact solvers by the name used in SolverSettings and case files."""
-ACCELERATIONS = ("none", "anderson")
-"""Accelerations of the Gauss–Seidel sweeps."""
 from slidesim.errors import InputError
 from slidesim.interactions import Interaction, InteractionTable
 from slidesim.loads.base import Gravity, Load
 from slidesim.state import Bonds, Contacts, Disks, LineBodies, Segments
 
+METHODS = ("gauss_seidel", "coloured_gauss_seidel", "mprgp")
+"""Contact solvers by the name used in SolverSettings and case files."""
+ACCELERATIONS = ("none", "anderson")
+"""Accelerations of the Gauss–Seidel sweeps."""
 
 
 @dataclass(frozen=True)
@@ -56,10 +55,10 @@ class SolverSettings:
             correction is scaled by ω before its projection (1: plain Gauss–Seidel).
         on_nonconvergence: "record" or "raise".
         method: "gauss_seidel" (nonlinear Gauss–Seidel, :mod:`slidesim.engine.nlgs`; the
-            reference; serial, in contact order), "coloured_gauss_seidel" (the same
-            sweeps over graph-coloured contacts on all cores, :mod:`slidesim.engine.coloured_gs`;
-            bit-identical for any thread count) or "mprgp" (projected conjugate gradient on both cores,
-            :mod:`slidesim.engine.mprgp`). With "mprgp" the measure must be
+            reference; serial, in contact order), "coloured_gauss_seidel" (the same sweeps
+            over graph-coloured contacts on all cores, :mod:`slidesim.engine.coloured_gs`;
+            bit-identical for any thread count) or "mprgp" (projected conjugate gradient on
+            all cores, :mod:`slidesim.engine.mprgp`). With "mprgp" the measure must be
             "max_velocity_change" (its residual is the largest violation of a contact law, in
             m/s), ``max_sweeps`` bounds the products W·p and ``symmetric``/``relaxation``/
             ``min_sweeps`` do not apply.

@@ -182,8 +182,8 @@ def solve_contacts(sim, v_free, omega_free, line_v_free, line_v_minus):
     sim.contact_updates += sweeps * int(problems.active.sum())
     if not converged and settings.on_nonconvergence == "raise":
         raise SolverNotConvergedError(
-            f"the contact solver ({settings.method}) did not converge at t = {sim.t:.6g} s: residual {residual:.3g} after "
-            f"{sweeps} sweeps (tolerance {settings.tolerance}); raise solver.max_sweeps, "
+            f"the contact solver ({settings.method}) did not converge at t = {sim.t:.6g} s: "
+            f"residual {residual:.3g} after {sweeps} sweeps (tolerance {settings.tolerance}); raise solver.max_sweeps, "
             "loosen solver.tolerance or reduce dt")
     return bodies.v, bodies.omega, bodies.line_v, sweeps, residual, converged
 
