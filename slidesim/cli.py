@@ -14,12 +14,13 @@ from slidesim import __version__
 from slidesim.cli_bench import bench_command
 from slidesim.cli_calibrate import calibrate_command, sweep_command
 from slidesim.cli_check import check_command
+from slidesim.cli_guard import SlidesimGroup, guarded
 from slidesim.cli_labtests import biaxial_command, shear_command
 from slidesim.cli_prepare import prepare_command
 from slidesim.cli_run import export_vtk_command, run_command
 
 
-@click.group()
+@click.group(cls=SlidesimGroup)
 @click.version_option(__version__, prog_name="slidesim")
 def main() -> None:
     """slidesim: NSCD landslide simulation from geological cross-sections."""
@@ -29,6 +30,7 @@ def main() -> None:
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of a table.")
 @click.option("--case", "names", multiple=True,
               help="Run only these cases (repeatable); default: all.")
+@guarded()
 def verify_command(as_json: bool, names: tuple[str, ...]) -> None:
     """Run the analytic verification suite: expected, measured, error and tolerance per case.
 

@@ -7,6 +7,7 @@ import json
 import click
 
 from slidesim import bench
+from slidesim.cli_guard import guarded
 
 
 def _sizes(ctx, param, value: str) -> tuple[int, ...]:
@@ -35,6 +36,7 @@ def _sizes(ctx, param, value: str) -> tuple[int, ...]:
 @click.option("--solvers-size", default=1000, show_default=True, type=click.IntRange(0),
               help="Disks of the solver comparison (every solver at 1e-3 and 1e-4 m/s against "
               "serial Gauss–Seidel at 1e-7 m/s); 0 skips it.")
+@guarded()
 def bench_command(as_json: bool, sizes, steps: int, tolerance: float, accuracy_size: int,
                   method: str, solvers_size: int) -> None:
     """Benchmark steps on dense settled piles: ms per step by phase, Gauss–Seidel throughput,

@@ -14,6 +14,8 @@ import warnings
 
 import click
 
+from slidesim.cli_guard import guarded
+
 
 def _bad_input(message: str) -> None:
     click.echo(f"error: {message}", err=True)
@@ -32,6 +34,7 @@ def _bad_input(message: str) -> None:
               help="LocalCluster workers (default: the CPU count, at most one per point)")
 @click.option("--retry-failed", is_flag=True, help="rerun the points stored as failed")
 @click.option("--json", "as_json", is_flag=True, help="print the report as one JSON object")
+@guarded()
 def sweep_command(spec_path, out_path, scheduler, n_workers, retry_failed, as_json):
     """Build or extend a calibration table (μ_s, μ_r, σ_a) → (φ*_P, φ*_R, c, ψ, A*): one biaxial
     series per grid point on Dask; resumable (points already in the table are skipped)."""
@@ -92,6 +95,7 @@ def _fmt(q: str, v) -> str:
 @click.option("--nearest", type=click.IntRange(min=1), default=3, show_default=True,
               help="measured points to list")
 @click.option("--json", "as_json", is_flag=True, help="print the result as one JSON object")
+@guarded()
 def calibrate_command(phi_peak, cohesion, phi_res, table_path, nearest, as_json):
     """Inverse calibration: the contact parameters (μ_s, μ_r, σ_a) whose interpolated
     (φ*_P, c [, φ*_R]) match a target rock, with the nearest measured table points."""

@@ -9,6 +9,7 @@ import click
 import yaml
 
 from slidesim.case import CaseError, case_cache_key, load_case
+from slidesim.cli_guard import guarded
 
 EXIT_BAD_INPUT = 2
 
@@ -18,6 +19,7 @@ EXIT_BAD_INPUT = 2
 @click.option("--json", "as_json", is_flag=True,
               help="Print one JSON object (the resolved case, or the errors) instead of YAML.")
 @click.pass_context
+@guarded()
 def check_command(ctx: click.Context, case: Path, as_json: bool) -> None:
     """Validate CASE and print it with every default filled in and paths made absolute.
 

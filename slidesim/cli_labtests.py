@@ -8,10 +8,11 @@ Registered in :mod:`slidesim.cli` as ``main.add_command(biaxial_command, "biaxia
 from __future__ import annotations
 
 import json
-import sys
 import time
 
 import click
+
+from slidesim.cli_guard import guarded
 
 
 def _pressures(text: str) -> list[float]:
@@ -22,11 +23,6 @@ def _pressures(text: str) -> list[float]:
     if not values or any(v <= 0 for v in values):
         raise click.BadParameter("pressures must be positive numbers in N/m")
     return values
-
-
-def _fail(exc: Exception) -> None:
-    click.echo(f"error: {exc}", err=True)
-    sys.exit(1)
 
 
 def _pm(value, ci, scale=1.0, spec=".1f") -> str:
@@ -65,6 +61,7 @@ def _pm(value, ci, scale=1.0, spec=".1f") -> str:
               "(envelope) or the thesis' column of membrane disks (docs/labtests.md)")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True)
 @click.option("--json", "as_json", is_flag=True, help="print the summary as one JSON object")
+@guarded()
 def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, strain_max,
                     tolerance, max_sweeps, membrane, out_dir, as_json):
     """Biaxial test series → φ*_P, φ*_R, c, A*, ψ with curves and Mohr circles (SPEC §5)."""
@@ -83,50 +80,47 @@ def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, st
     except ValueError:
         raise click.BadParameter(f"{seeds!r}: give comma-separated integers", param_hint="--seeds")
     start = time.perf_counter()
-    try:
-        settings = BiaxialSettings(dt=dt, strain_max=strain_max, tolerance=tolerance,
-                                   max_sweeps=max_sweeps, membrane=membrane)
+    settings = BiaxialSettings(dt=dt, strain_max=strain_max, tolerance=tolerance,
+                               max_sweeps=max_sweeps, membrane=membrane)
 
-        def progress(r):
-            if not as_json:
-                click.echo(f"  p = {r.pressure:.3g} N/m: q_peak = {r.q_peak:.4g}, q_res = "
-                           f"{r.q_residual:.4g} N/m, ψ = {r.dilatancy_deg:.1f}°, I = "
-                           f"{r.inertial_number:.2g}, {r.wall_time_s:.0f} s", err=True)
+    def progress(r):
+        if not as_json:
+            click.echo(f"  p = {r.pressure:.3g} N/m: q_peak = {r.q_peak:.4g}, q_res = "
+                       f"{r.q_residual:.4g} N/m, ψ = {r.dilatancy_deg:.1f}°, I = "
+                       f"{r.inertial_number:.2g}, {r.wall_time_s:.0f} s", err=True)
 
-        summaries = []
-        for k in seed_list:
-            sample = make_sample(n_disks, aspect=2.0, d_min=1.0, d_max=4.0, seed=k)
-            if not as_json:
-                rep = sample.report
-                click.echo(f"seed {k}: sample ν = {sample.solid_fraction:.3f}, Z = "
-                           f"{rep.coordination:.2f} (non-rattlers {rep.coordination_nonrattler:.2f}), "
-                           f"static criterion {'reached' if rep.reached else 'NOT reached'} at "
-                           f"t = {rep.total_time_s:.2f} s", err=True)
-            series = run_series(sample, p, mu_s, mu_r, sigma_a, settings, progress)
-            target = Path(out_dir) / f"seed{k}" if len(seed_list) > 1 else Path(out_dir)
-            summaries.append(write_outputs(series, target, {
-                "mu_s": mu_s, "mu_r": mu_r, "sigma_a_pa": sigma_a, "pressures_pa": p, "seed": k,
-                "dt_s": dt, "tolerance": tolerance, "max_sweeps": max_sweeps,
-                "strain_max": strain_max}))
-        summary = dict(summaries[0])
-        if len(seed_list) > 1:
-            avg = average_over_seeds(summaries)
-            summary = {"seeds": seed_list, "mean": avg.mean, "stderr": avg.stderr,
-                       "ci95": avg.ci95, "per_seed": avg.values,
-                       "phi_peak_deg": avg.mean["phi_peak_deg"],
-                       "phi_res_deg": avg.mean["phi_res_deg"],
-                       "cohesion_peak_pa": avg.mean["cohesion_peak_pa"],
-                       "adhesion_pa": avg.mean["adhesion_pa"],
-                       "dilatancy_deg": avg.mean["dilatancy_deg"],
-                       "cohesion_res_pa": float(sum(s["cohesion_res_pa"] for s in summaries)
-                                                / len(summaries)),
-                       "inertial_number_max": max(s["inertial_number_max"] for s in summaries)}
-        summary["wall_time_s"] = time.perf_counter() - start
-        summary = _finite(summary)
-        Path(out_dir).mkdir(parents=True, exist_ok=True)
-        (Path(out_dir) / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False))
-    except Exception as exc:  # the run failed (e.g. solver diverged): exit 1 with the reason
-        _fail(exc)
+    summaries = []
+    for k in seed_list:
+        sample = make_sample(n_disks, aspect=2.0, d_min=1.0, d_max=4.0, seed=k)
+        if not as_json:
+            rep = sample.report
+            click.echo(f"seed {k}: sample ν = {sample.solid_fraction:.3f}, Z = "
+                       f"{rep.coordination:.2f} (non-rattlers {rep.coordination_nonrattler:.2f}), "
+                       f"static criterion {'reached' if rep.reached else 'NOT reached'} at "
+                       f"t = {rep.total_time_s:.2f} s", err=True)
+        series = run_series(sample, p, mu_s, mu_r, sigma_a, settings, progress)
+        target = Path(out_dir) / f"seed{k}" if len(seed_list) > 1 else Path(out_dir)
+        summaries.append(write_outputs(series, target, {
+            "mu_s": mu_s, "mu_r": mu_r, "sigma_a_pa": sigma_a, "pressures_pa": p, "seed": k,
+            "dt_s": dt, "tolerance": tolerance, "max_sweeps": max_sweeps,
+            "strain_max": strain_max}))
+    summary = dict(summaries[0])
+    if len(seed_list) > 1:
+        avg = average_over_seeds(summaries)
+        summary = {"seeds": seed_list, "mean": avg.mean, "stderr": avg.stderr,
+                   "ci95": avg.ci95, "per_seed": avg.values,
+                   "phi_peak_deg": avg.mean["phi_peak_deg"],
+                   "phi_res_deg": avg.mean["phi_res_deg"],
+                   "cohesion_peak_pa": avg.mean["cohesion_peak_pa"],
+                   "adhesion_pa": avg.mean["adhesion_pa"],
+                   "dilatancy_deg": avg.mean["dilatancy_deg"],
+                   "cohesion_res_pa": float(sum(s["cohesion_res_pa"] for s in summaries)
+                                            / len(summaries)),
+                   "inertial_number_max": max(s["inertial_number_max"] for s in summaries)}
+    summary["wall_time_s"] = time.perf_counter() - start
+    summary = _finite(summary)
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    (Path(out_dir) / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False))
     if as_json:
         click.echo(json.dumps(summary))
     elif len(seed_list) > 1:
@@ -165,6 +159,7 @@ def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, st
               show_default=True, help="Gauss–Seidel tolerance")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True)
 @click.option("--json", "as_json", is_flag=True, help="print the summary as one JSON object")
+@guarded()
 def shear_command(mu_s, mu_r, pressure, n_disks, gamma_max, seed, dt, tolerance, out_dir, as_json):
     """Periodic simple shear → μ*_c, ν, ν', partial friction coefficients, k, anisotropy, force
     PDFs (SPEC §5)."""
@@ -172,16 +167,13 @@ def shear_command(mu_s, mu_r, pressure, n_disks, gamma_max, seed, dt, tolerance,
     from slidesim.labtests.shear import ShearSettings, run_shear, write_outputs
 
     start = time.perf_counter()
-    try:
-        sample = make_sample(n_disks, aspect=1.0, d_min=0.6, d_max=2.4, seed=seed, periodic=True)
-        result = run_shear(sample, pressure, mu_s, mu_r,
-                           ShearSettings(dt=dt, gamma_max=gamma_max, tolerance=tolerance))
-        summary = write_outputs(result, out_dir, {
-            "wall_time_s": time.perf_counter() - start, "mu_s": mu_s, "mu_r": mu_r,
-            "seed": seed, "dt_s": dt, "tolerance": tolerance,
-            "sample_solid_fraction": sample.solid_fraction})
-    except Exception as exc:
-        _fail(exc)
+    sample = make_sample(n_disks, aspect=1.0, d_min=0.6, d_max=2.4, seed=seed, periodic=True)
+    result = run_shear(sample, pressure, mu_s, mu_r,
+                       ShearSettings(dt=dt, gamma_max=gamma_max, tolerance=tolerance))
+    summary = write_outputs(result, out_dir, {
+        "wall_time_s": time.perf_counter() - start, "mu_s": mu_s, "mu_r": mu_r,
+        "seed": seed, "dt_s": dt, "tolerance": tolerance,
+        "sample_solid_fraction": sample.solid_fraction})
     if as_json:
         click.echo(json.dumps(summary))
     else:

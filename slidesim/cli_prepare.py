@@ -16,6 +16,7 @@ from pathlib import Path
 import click
 
 from slidesim.case import CaseError, load_case
+from slidesim.cli_guard import guarded
 from slidesim.errors import SolverDivergedError
 
 EXIT_FAILED = 1
@@ -61,6 +62,7 @@ def _progress_printer(stream):
               help="Cement right after settling; skip the bonded relaxation stage.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of text.")
 @click.pass_context
+@guarded()
 def prepare_command(ctx: click.Context, case: Path, out_dir: Path | None, cache_dir: Path | None,
                     no_cache: bool, no_equilibrate: bool, as_json: bool) -> None:
     """Deposit, relax under gravity and cement the slope of CASE (or load it from the cache).

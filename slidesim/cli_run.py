@@ -1,8 +1,9 @@
 """``slidesim run`` and ``slidesim export-vtk``: parse, call :mod:`slidesim.run`, print.
 
-Exit codes (INTERFACES.md): 0 success, 1 the run failed (the solver diverged; the message says
-where and what to change), 2 bad input (invalid case, missing checkpoint for --resume, not a
-result file).
+Exit codes (:mod:`slidesim.cli_guard`): 0 success, 1 the run failed (the solver diverged; the
+message says where and what to change), 2 bad input (invalid case, missing checkpoint for
+--resume, not a result file), 3 the slope did not relax, 130 interrupted (with the --resume
+command).
 """
 
 from __future__ import annotations
@@ -13,8 +14,12 @@ from pathlib import Path
 
 import click
 
-EXIT_FAILED = 1
-EXIT_BAD_INPUT = 2
+from slidesim.cli_guard import EXIT_BAD_INPUT, emit_error, guarded
+
+
+def _resume_hint(kwargs) -> str:
+    case, out = kwargs.get("case"), kwargs.get("out") or _default_out(kwargs.get("case"))
+    return (f"continue from the last checkpoint with: slidesim run {case} --out {out} --resume")
 
 
 def _default_out(case: Path) -> Path:
@@ -76,6 +81,7 @@ def _print_summary(s: dict, out: Path) -> None:
               help="Cache of relaxed scenes (default <case dir>/.slidesim-cache).")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
 @click.pass_context
+@guarded(_resume_hint)
 def run_command(ctx, case: Path, out: Path | None, resume: bool, until: float | None, vtk: bool,
                 as_json: bool, cache_dir: Path | None, no_progress: bool) -> None:
     """Run CASE: build (or load the cached) relaxed slope, apply the triggers, simulate to a new
@@ -85,41 +91,17 @@ def run_command(ctx, case: Path, out: Path | None, resume: bool, until: float | 
     run.duration_s; a checkpoint is written every 10 s of simulated time, and --resume after an
     interruption gives the same result as an uninterrupted run.
     """
-    from slidesim.case import CaseError, load_case
-    from slidesim.errors import InputError, SolverDivergedError
+    from slidesim.case import load_case
     from slidesim.run import run_case
 
-    try:
-        loaded = load_case(case)
-    except CaseError as exc:
-        if as_json:
-            click.echo(json.dumps({"ok": False, "errors": exc.as_dicts()}, ensure_ascii=False))
-        else:
-            click.echo(str(exc), err=True)
-        ctx.exit(EXIT_BAD_INPUT)
-        return
+    loaded = load_case(case)
     out = out or _default_out(case)
-    try:
-        result = run_case(loaded, out, resume=resume, until=until, vtk=vtk,
-                          progress=not no_progress and not as_json, cache_dir=cache_dir)
-    except InputError as exc:
-        _fail(ctx, as_json, f"bad input: {exc}", EXIT_BAD_INPUT)
-        return
-    except SolverDivergedError as exc:
-        _fail(ctx, as_json, f"the run failed: {exc}", EXIT_FAILED)
-        return
+    result = run_case(loaded, out, resume=resume, until=until, vtk=vtk,
+                      progress=not no_progress and not as_json, cache_dir=cache_dir)
     if as_json:
         click.echo(json.dumps(result.summary, ensure_ascii=False))
     else:
         _print_summary(result.summary, out)
-
-
-def _fail(ctx, as_json: bool, message: str, code: int) -> None:
-    if as_json:
-        click.echo(json.dumps({"ok": False, "error": message}, ensure_ascii=False))
-    else:
-        click.echo(message, err=True)
-    ctx.exit(code)
 
 
 @click.command("export-vtk")
@@ -128,20 +110,19 @@ def _fail(ctx, as_json: bool, message: str, code: int) -> None:
 @click.option("--every", type=int, default=1, show_default=True, help="Every k-th frame.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @click.pass_context
+@guarded()
 def export_vtk_command(ctx, result: Path, directory: Path, every: int, as_json: bool) -> None:
     """Write a ParaView series (DIRECTORY/result.pvd, one .vtu per frame, section.vtu) from
     RESULT.h5."""
     from slidesim.io.vtk import export_vtk
 
     if not result.is_file():
-        _fail(ctx, as_json, f"bad input: no file {result} (give the result.h5 of `slidesim run`)",
-              EXIT_BAD_INPUT)
-        return
+        emit_error(as_json, f"bad input: no file {result} (give the result.h5 of `slidesim run`)",
+                   EXIT_BAD_INPUT)
     try:
         pvd = export_vtk(result, directory, every=every)
     except (OSError, ValueError, KeyError) as exc:
-        _fail(ctx, as_json, f"bad input: {result}: {exc}", EXIT_BAD_INPUT)
-        return
+        emit_error(as_json, f"bad input: {result}: {exc}", EXIT_BAD_INPUT)
     n = len(list(Path(directory).glob("frame_*.vtu")))
     if as_json:
         click.echo(json.dumps({"ok": True, "pvd": str(pvd), "frames": n}))

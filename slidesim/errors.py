@@ -15,3 +15,8 @@ class SolverDivergedError(SlidesimError, RuntimeError):
 
 class SolverNotConvergedError(SlidesimError, RuntimeError):
     """The Gauss–Seidel solver hit max_sweeps and the settings ask to stop on that."""
+
+
+class RelaxationFailedError(SlidesimError, RuntimeError):
+    """The preparation did not reach its relaxation criterion (the message names the one
+    missed); CLI exit code 3 unless the case allows it (``run.preparation.allow_unrelaxed``)."""

@@ -40,7 +40,7 @@ from typing import Callable
 
 import numpy as np
 
-from slidesim.errors import SlidesimError
+from slidesim.errors import RelaxationFailedError
 from slidesim.state import DISK_DISK, DISK_LINE
 
 DEFAULT_WINDOW_S = 0.25
@@ -52,8 +52,8 @@ class RelaxationWarning(RuntimeWarning):
     """The relaxation reached max_time before the criterion: the scene is not in equilibrium."""
 
 
-class RelaxationNotReachedError(SlidesimError, RuntimeError):
-    """Raised by :func:`relax` with ``raise_if_not_reached`` when max_time is reached first."""
+RelaxationNotReachedError = RelaxationFailedError
+"""Raised by :func:`relax` with ``raise_if_not_reached`` when max_time is reached first."""
 
 
 @dataclass(frozen=True)
