@@ -416,6 +416,12 @@ class RelaxationSpec(_Strict):
         gt=0,
         description="Give up after this simulated time (s); reported as not relaxed.",
     )
+    allow_unrelaxed: bool = Field(
+        default=False,
+        description="false: a preparation that misses the criterion within max_time_s stops "
+        "`run` (exit code 3, the criterion named). true: the run goes on from the unrelaxed "
+        "scene and summary.json's status says so.",
+    )
     dt_s: float | None = Field(
         default=None,
         gt=0,
