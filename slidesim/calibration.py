@@ -155,13 +155,13 @@ def parse_spec(data, source: str = "spec") -> SweepSpec:
 
 
 def load_spec(path) -> SweepSpec:
-    """Read and validate a YAML sweep spec (``yaml.safe_load``)."""
-    import yaml
+    """Read and validate a YAML sweep spec (:func:`slidesim.yaml_input.load_yaml`)."""
+    from slidesim.yaml_input import YamlInputError, load_yaml
 
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
+        data = load_yaml(path.read_bytes().decode("utf-8-sig"))
+    except (OSError, UnicodeDecodeError, YamlInputError) as exc:
         raise SpecError(f"{path}: {exc}") from None
     return parse_spec(data, str(path))
 

@@ -24,12 +24,14 @@ import types
 import typing
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, Strict, ValidationError
+from pydantic.types import AllowInfNan
 
 from slidesim import __version__
+from slidesim.yaml_input import YamlInputError, load_yaml
 
 GRAVITY_M_S2 = 9.81
 """Gravity used by the Δt criterion (m/s²)."""
@@ -41,11 +43,19 @@ CACHE_FORMAT = 1
 """Bumped when the content hashed by :func:`case_cache_key` changes meaning."""
 
 LineRole = Literal["rupture_surface", "buttress", "separation_surface", "wall"]
-Point = tuple[float, float]
+
+Number = Annotated[float, Strict(), AllowInfNan(False)]
+"""A finite real number: an integer or a decimal in the file; not true/false, not a quoted
+string, not .inf or .nan."""
+Integer = Annotated[int, Strict()]
+"""An integer written as one (not 1.0, not true)."""
+Flag = Annotated[bool, Strict()]
+"""true or false (not 1, "yes" or "on")."""
+Point = tuple[Number, Number]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 # --------------------------------------------------------------------------------------------
@@ -102,14 +112,14 @@ class SectionSpec(_Strict):
 class GrainsSpec(_Strict):
     """Grain (disk) size distribution of a material (SPEC §1)."""
 
-    d_min_m: float = Field(gt=0, description="Smallest disk diameter (m).")
-    d_max_m: float = Field(gt=0, description="Largest disk diameter (m).")
+    d_min_m: Number = Field(gt=0, description="Smallest disk diameter (m).")
+    d_max_m: Number = Field(gt=0, description="Largest disk diameter (m).")
     law: Literal["uniform_volume", "uniform_number", "sieve"] = Field(
         default="uniform_volume",
         description="uniform_volume: cumulative area fraction linear in d (P(d) ∝ d⁻² by "
         "number, thesis); uniform_number: d uniform by number; sieve: the `sieve` table.",
     )
-    sieve: list[tuple[float, float]] | None = Field(
+    sieve: list[tuple[Number, Number]] | None = Field(
         default=None,
         description="Sieve curve [[d (m), cumulative area fraction passing (0..1)], ...], d "
         "increasing from d_min_m (fraction 0) to d_max_m (fraction 1); only with law: sieve.",
@@ -119,18 +129,18 @@ class GrainsSpec(_Strict):
 class BondSpec(_Strict):
     """Cemented bond creation and breaking (SPEC §3, fig. 2.17)."""
 
-    delta_cre: float = Field(
+    delta_cre: Number = Field(
         default=0.02,
         gt=0,
         description="A bond is created where the gap is below delta_cre·ℓ, ℓ the mean "
         "diameter of the pair (dimensionless).",
     )
-    eps_n: float = Field(
+    eps_n: Number = Field(
         default=0.02,
         gt=0,
         description="Normal semi-axis of the breaking ellipse, as a fraction of ℓ (dimensionless).",
     )
-    eps_t: float = Field(
+    eps_t: Number = Field(
         default=0.02,
         gt=0,
         description="Tangential semi-axis of the breaking ellipse, as a fraction of ℓ "
@@ -141,13 +151,13 @@ class BondSpec(_Strict):
 class MaterialSpec(_Strict):
     """A granular material: density, grain sizes, contact parameters (SPEC §1, §3)."""
 
-    density_kg_m3: float = Field(default=2600.0, gt=0, description="Grain density ρ (kg/m³).")
+    density_kg_m3: Number = Field(default=2600.0, gt=0, description="Grain density ρ (kg/m³).")
     grains: GrainsSpec = Field(description="Grain size distribution.")
-    mu_s: float = Field(ge=0, description="Sliding friction coefficient μ_s (dimensionless, ≥ 0).")
-    mu_r: float = Field(
+    mu_s: Number = Field(ge=0, description="Sliding friction coefficient μ_s (dimensionless, ≥ 0).")
+    mu_r: Number = Field(
         default=0.0, ge=0, description="Rolling friction coefficient μ_r (dimensionless, ≥ 0)."
     )
-    sigma_a_n_m: float = Field(
+    sigma_a_n_m: Number = Field(
         default=0.0,
         ge=0,
         description="Bond strength σ_a per unit length (N/m); f_a = σ_a·ℓ; 0 for a "
@@ -165,13 +175,13 @@ class InteractionSpec(_Strict):
         description="The pair [a, b]: names of domains or lines (a line with a domain, two "
         "domains, or a domain with itself).",
     )
-    mu_s: float | None = Field(
+    mu_s: Number | None = Field(
         default=None, ge=0, description="Sliding friction μ_s (dimensionless); null: default."
     )
-    mu_r: float | None = Field(
+    mu_r: Number | None = Field(
         default=None, ge=0, description="Rolling friction μ_r (dimensionless); null: default."
     )
-    sigma_a_n_m: float | None = Field(
+    sigma_a_n_m: Number | None = Field(
         default=None, ge=0, description="Bond strength σ_a (N/m); null: default."
     )
 
@@ -179,17 +189,17 @@ class InteractionSpec(_Strict):
 class ResidualSpec(_Strict):
     """A line's strength once a disk's bond with it has broken (cohesion breaking)."""
 
-    mu_s: float | None = Field(
+    mu_s: Number | None = Field(
         default=None,
         ge=0,
         description="Residual sliding friction (dimensionless); null: the line's mu_s.",
     )
-    mu_r: float | None = Field(
+    mu_r: Number | None = Field(
         default=None,
         ge=0,
         description="Residual rolling friction (dimensionless); null: the line's mu_r.",
     )
-    sigma_a_n_m: float = Field(
+    sigma_a_n_m: Number = Field(
         default=0.0, ge=0, description="Residual bond strength (N/m); 0: purely frictional."
     )
 
@@ -197,16 +207,16 @@ class ResidualSpec(_Strict):
 class SlipWeakeningSpec(_Strict):
     """Slip weakening of a line (SPEC §3, thesis 5.3.3, fig. 5.8)."""
 
-    mu_0: float | None = Field(
+    mu_0: Number | None = Field(
         default=None,
         ge=0,
         description="Friction while the disk's displacement since the trigger began is below "
         "d_c_m (dimensionless); null: the line's mu_s.",
     )
-    mu_c: float = Field(
+    mu_c: Number = Field(
         default=0.0, ge=0, description="Friction once the displacement exceeds d_c_m (dimensionless)."
     )
-    d_c_m: float = Field(default=5.0, gt=0, description="Critical slip distance D_c (m).")
+    d_c_m: Number = Field(default=5.0, gt=0, description="Critical slip distance D_c (m).")
 
 
 class LineSpec(_Strict):
@@ -215,15 +225,15 @@ class LineSpec(_Strict):
     role: LineRole | None = Field(
         default=None, description="Role; null: the role given in the section (must agree)."
     )
-    mu_s: float = Field(
+    mu_s: Number = Field(
         default=0.0,
         ge=0,
         description="Sliding friction μ_s = tan φ* of the line (dimensionless), intact (peak).",
     )
-    mu_r: float = Field(
+    mu_r: Number = Field(
         default=0.0, ge=0, description="Rolling friction μ_r of the line (dimensionless)."
     )
-    sigma_a_n_m: float = Field(
+    sigma_a_n_m: Number = Field(
         default=0.0,
         ge=0,
         description="Bond strength σ_a of the disk–line contacts (N/m), intact (peak); "
@@ -255,7 +265,7 @@ class WaterTableSpec(_Strict):
         description="Reference line the table is measured from; null: the line with role "
         "rupture_surface.",
     )
-    dip_deg: float | None = Field(
+    dip_deg: Number | None = Field(
         default=None,
         ge=-90,
         le=90,
@@ -269,30 +279,30 @@ class WaterTableSpec(_Strict):
         description="Trace of the table at height 0, [[x, y], ...] in m; the height raises it "
         "vertically. Instead of dip_deg.",
     )
-    rise_rate_m_s: float | None = Field(
+    rise_rate_m_s: Number | None = Field(
         default=None, gt=0, description="Constant rise rate of the table (m/s), from height 0."
     )
-    schedule: list[tuple[float, float]] | None = Field(
+    schedule: list[tuple[Number, Number]] | None = Field(
         default=None,
         description="Height history [[t (s), h (m)], ...], t from the trigger start, "
         "increasing; linear in between. Instead of rise_rate_m_s.",
     )
-    final_height_m: float | None = Field(
+    final_height_m: Number | None = Field(
         default=None,
         ge=0,
         description="Height where the rise stops (m); required with rise_rate_m_s; null with "
         "a schedule: its last height.",
     )
-    start_s: float = Field(
+    start_s: Number = Field(
         default=0.0, ge=0, description="Delay after the relaxed state before the rise starts (s)."
     )
-    d_c_m: float = Field(
+    d_c_m: Number = Field(
         default=5.0,
         gt=0,
         description="Displacement after which a disk's buoyancy is switched off (m): "
         "dynamic, dilatant flow is treated as dry.",
     )
-    gamma_w_n_m3: float = Field(
+    gamma_w_n_m3: Number = Field(
         default=9810.0, gt=0, description="Unit weight of water γ_w (N/m³)."
     )
 
@@ -304,8 +314,8 @@ class SeismicSpec(_Strict):
         description="CSV file (relative to the case file) with columns t (s), a_x (m/s²), "
         "a_y (m/s²)."
     )
-    scale: float = Field(default=1.0, description="Factor applied to the accelerations (dimensionless).")
-    start_s: float = Field(
+    scale: Number = Field(default=1.0, description="Factor applied to the accelerations (dimensionless).")
+    start_s: Number = Field(
         default=0.0, ge=0, description="Delay after the relaxed state before t = 0 of the record (s)."
     )
 
@@ -314,9 +324,9 @@ class ErosionSpec(_Strict):
     """Erosion: disks inside a window moving along a line are removed."""
 
     line: str = Field(description="Name of the line the window moves along.")
-    window_m: float = Field(gt=0, description="Length of the window along the line (m).")
-    speed_m_s: float = Field(gt=0, description="Speed of the window along the line (m/s).")
-    start_m: float = Field(
+    window_m: Number = Field(gt=0, description="Length of the window along the line (m).")
+    speed_m_s: Number = Field(gt=0, description="Speed of the window along the line (m/s).")
+    start_m: Number = Field(
         default=0.0, ge=0, description="Start of the window, arc length from the line's first point (m)."
     )
 
@@ -337,29 +347,29 @@ class TriggersSpec(_Strict):
 class SolverSpec(_Strict):
     """Moreau–Jean time stepping and the nonlinear Gauss–Seidel solver (SPEC §2)."""
 
-    dt_s: float = Field(
+    dt_s: Number = Field(
         default=5e-4,
         gt=0,
         description="Time step Δt (s); must satisfy dt ≤ 0.05·sqrt(r_min/g) for the smallest "
         "radius r_min.",
     )
-    theta: float = Field(
+    theta: Number = Field(
         default=0.5,
         ge=0.5,
         le=1.0,
         description="θ of the θ-method, in [0.5, 1] (dimensionless; 0.5 in the thesis).",
     )
-    tolerance: float = Field(
+    tolerance: Number = Field(
         default=1e-3,
         gt=0,
         lt=1,
         description="Convergence threshold ε of the chosen measure (dimensionless; thesis "
         "5e-4 biaxial, 5e-3 simple shear; in m/s with convergence max_velocity_change).",
     )
-    max_sweeps: int = Field(
+    max_sweeps: Integer = Field(
         default=200, ge=1, description="Maximum Gauss–Seidel sweeps per step (count)."
     )
-    min_sweeps: int = Field(
+    min_sweeps: Integer = Field(
         default=2,
         ge=1,
         description="Minimum Gauss–Seidel sweeps per step (count, at most max_sweeps). In a "
@@ -394,7 +404,7 @@ class SolverSpec(_Strict):
 class DepositionSpec(_Strict):
     """Geometric deposition of the domains (SPEC §4)."""
 
-    seed: int | None = Field(
+    seed: Integer | None = Field(
         default=None, description="Random seed of the size draws (integer); null: run.seed."
     )
 
@@ -402,27 +412,27 @@ class DepositionSpec(_Strict):
 class RelaxationSpec(_Strict):
     """Relaxation under gravity to static equilibrium (SPEC §4)."""
 
-    max_velocity_m_s: float = Field(
+    max_velocity_m_s: Number = Field(
         default=0.01, gt=0, description="Relaxed when every disk is slower than this (m/s)..."
     )
-    kinetic_energy_ratio: float = Field(
+    kinetic_energy_ratio: Number = Field(
         default=1e-4,
         gt=0,
         description="... and the kinetic energy is below this fraction of its peak during the "
         "relaxation (dimensionless).",
     )
-    max_time_s: float = Field(
+    max_time_s: Number = Field(
         default=60.0,
         gt=0,
         description="Give up after this simulated time (s); reported as not relaxed.",
     )
-    allow_unrelaxed: bool = Field(
+    allow_unrelaxed: Flag = Field(
         default=False,
         description="false: a preparation that misses the criterion within max_time_s stops "
         "`run` (exit code 3, the criterion named). true: the run goes on from the unrelaxed "
         "scene and summary.json's status says so.",
     )
-    dt_s: float | None = Field(
+    dt_s: Number | None = Field(
         default=None,
         gt=0,
         description="Time step of the relaxation (s); default: the solver's dt_s. The same "
@@ -458,10 +468,10 @@ class PreparationSpec(_Strict):
 class StopSpec(_Strict):
     """Stop once the mass is at rest again; checked only after every trigger has finished."""
 
-    kinetic_energy_j: float | None = Field(
+    kinetic_energy_j: Number | None = Field(
         default=None, gt=0, description="Stop when the total kinetic energy is below this (J)."
     )
-    max_velocity_m_s: float | None = Field(
+    max_velocity_m_s: Number | None = Field(
         default=None, gt=0, description="Stop when every disk is slower than this (m/s)."
     )
 
@@ -472,16 +482,16 @@ class RunSpec(_Strict):
     preparation: PreparationSpec = Field(
         default_factory=PreparationSpec, description="Deposition and relaxation."
     )
-    duration_s: float | None = Field(
+    duration_s: Number | None = Field(
         default=None,
         gt=0,
         description="Simulated time after the relaxed state (s); with `stop`, an upper bound.",
     )
     stop: StopSpec | None = Field(default=None, description="Stop criterion.")
-    output_interval_s: float = Field(
+    output_interval_s: Number = Field(
         default=1.0, gt=0, description="Simulated time between output frames (s)."
     )
-    seed: int = Field(default=0, description="Random seed of the run (integer).")
+    seed: Integer = Field(default=0, description="Random seed of the run (integer).")
 
 
 class Case(_Strict):
@@ -707,6 +717,22 @@ _FIX_HINTS = {
 }
 
 
+_UNIT_SUFFIXES = (("_kg_m3", "kg/m³"), ("_n_m3", "N/m³"), ("_n_m", "N/m"), ("_m_s2", "m/s²"),
+                  ("_m_s", "m/s"), ("_deg", "degrees"), ("_s", "seconds"), ("_m", "metres"),
+                  ("_j", "J"))
+"""Key suffix → unit, longest first (a key ends in its unit: dt_s, d_c_m, sigma_a_n_m)."""
+
+_DIMENSIONLESS = frozenset({"mu_s", "mu_r", "mu_0", "mu_c", "eps_n", "eps_t", "delta_cre", "theta",
+                            "kinetic_energy_ratio", "tolerance", "scale"})
+
+
+def _unit_of(key: str) -> str:
+    """The unit a key's suffix names ("" for a dimensionless or unitless key such as mu_s)."""
+    if key in _DIMENSIONLESS:
+        return ""
+    return next((unit for suffix, unit in _UNIT_SUFFIXES if key.endswith(suffix)), "")
+
+
 def _fmt_path(loc: tuple[Any, ...]) -> str:
     out = ""
     for part in loc:
@@ -786,14 +812,21 @@ def _problem_from_pydantic(err: dict[str, Any]) -> Problem:
             return Problem(path, f"θ must be in [0.5, 1], got {got}", _FIX_HINTS["theta"])
         hint = _FIX_HINTS.get(key, f"use a value {bound} {limit}")
         return Problem(path, f"must be {bound} {limit}, got {got}", hint)
-    if kind in ("float_parsing", "float_type", "int_parsing", "int_type"):
-        unit = ""
-        for suffix, name in (("_deg", "degrees"), ("_m", "metres"), ("_s", "seconds"),
-                             ("_m_s", "m/s"), ("_n_m", "N/m"), ("_n_m3", "N/m³"), ("_kg_m3", "kg/m³")):
-            if key.endswith(suffix):
-                unit = name
-        fix = "write a plain number" + (f" in {unit} (SI; no unit text)" if unit else "")
-        return Problem(path, f"expected a number, got {got!r}", fix)
+    if kind == "finite_number":
+        return Problem(path, f"must be a finite number, got {got}",
+                       "give a number (.inf and .nan are not allowed; to leave a value out, "
+                       "delete the key)")
+    if kind in ("float_parsing", "float_type", "int_parsing", "int_type", "int_from_float"):
+        integer = kind.startswith("int")
+        unit = _unit_of(key)
+        what = "an integer" if integer else "a number"
+        fix = ("write a whole number without a decimal point" if integer else
+               "write a plain number") + (f" in {unit} (SI; no unit text)" if unit else "")
+        if isinstance(got, bool):
+            fix += "; true/false are not numbers"
+        return Problem(path, f"expected {what}, got {got!r}", fix)
+    if kind in ("bool_type", "bool_parsing"):
+        return Problem(path, f"expected true or false, got {got!r}", "write true or false")
     if kind == "literal_error":
         return Problem(path, f"invalid value {got!r}", f"use one of {ctx.get('expected', '?')}")
     return Problem(path, err["msg"], "see docs/case-schema.md for this key")
@@ -805,25 +838,33 @@ def _problem_from_pydantic(err: dict[str, Any]) -> Problem:
 
 
 def load_case(path: str | Path) -> Case:
-    """Read, parse (``yaml.safe_load``) and validate a case file; raise :class:`CaseError`."""
+    """Read, parse (:func:`slidesim.yaml_input.load_yaml`: safe, duplicate keys refused) and
+    validate a case file; raise :class:`CaseError`."""
     path = Path(path).expanduser()
+    if path.is_dir():
+        raise CaseError([Problem("CASE", f"{path} is a folder", "give the case file (.yaml) "
+                                 "inside it")], path)
     try:
-        text = path.read_text(encoding="utf-8")
+        raw = path.read_bytes()
     except OSError as exc:
         raise CaseError(
             [Problem("CASE", f"cannot read {path}: {exc.strerror or exc}", "give an existing case file")],
             path,
         ) from None
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        where = ""
-        mark = getattr(exc, "problem_mark", None)
-        if mark is not None:
-            where = f" at line {mark.line + 1}, column {mark.column + 1}"
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise CaseError([Problem("(file)", f"not UTF-8 text (byte {exc.start} is "
+                                 f"0x{raw[exc.start]:02x})",
+                                 "save the case file as UTF-8 (a text editor's encoding menu)")],
+                        path) from None
+    try:
+        data = load_yaml(text)
+    except YamlInputError as exc:
+        where = f" at line {exc.line}, column {exc.column}" if exc.line is not None else ""
         raise CaseError(
-            [Problem("(file)", f"YAML syntax error{where}: {getattr(exc, 'problem', exc)}",
-                     "correct the YAML syntax (indentation, colons, brackets)")],
+            [Problem("(file)", f"YAML syntax error{where}: {exc.reason}",
+                     "correct the YAML (indentation, colons, brackets; each key once)")],
             path,
         ) from None
     return parse_case(data, base_dir=path.resolve().parent, source_text=text, source_path=path)
@@ -886,6 +927,10 @@ def _check_section(case: Case, problems: list[Problem]) -> None:
         return
     if sec.file is not None:
         path = case.path_of(sec.file)
+        if path.is_dir():
+            problems.append(Problem("section.file", f"{path} is a folder, not a section file",
+                                    "give the .geojson, .json or .wkt file inside it"))
+            return
         if not path.is_file():
             problems.append(Problem("section.file", f"file not found: {path}",
                                     "give a path relative to the case file"))
@@ -941,6 +986,8 @@ def _check_section(case: Case, problems: list[Problem]) -> None:
         items = [s.strip().removeprefix("- ").strip() for s in str(exc).splitlines()]
         items = [s for s in items if s and not (s.endswith(":") and len(items) > 1)]
         mentions_degrees = False
+        if any(p.path.startswith("section") and "duplicate name" in p.message for p in problems):
+            items = [s for s in items if not s.startswith("duplicate name")]  # reported above
         for item in items or [repr(exc)]:
             message, sep, fix = item.partition("; ")
             if not sep:
@@ -975,6 +1022,12 @@ def _section_item_path(sec: SectionSpec, message: str) -> str:
 
 def _section_fix(message: str) -> str:
     low = message.lower()
+    if "wkt" in low:
+        return "write the geometry as WKT, e.g. POLYGON ((0 0, 10 0, 10 5, 0 0))"
+    if "non-finite" in low or "nan" in low:
+        return "give a finite number (not NaN or infinity) for every coordinate"
+    if "zero area" in low:
+        return "give at least 3 non-collinear vertices"
     if "overlap" in low:
         return "make the domains share edges without overlapping (offset or clip one polygon)"
     if "self" in low or "valid" in low or "ring" in low:

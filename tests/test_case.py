@@ -22,6 +22,7 @@ from slidesim.case import (
     parse_case,
 )
 from slidesim.cli_check import check_command
+from slidesim.yaml_input import load_yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = ROOT / "cases"
@@ -30,7 +31,7 @@ BUNDLED = sorted(JIU.glob("*.yaml"))      # full, quick and their variants
 
 
 def _raw(path: Path) -> dict:
-    return yaml.safe_load(path.read_text())
+    return load_yaml(path.read_text())
 
 
 def _parse(data: dict, base_dir: Path = JIU):
@@ -338,7 +339,7 @@ def test_cache_key_follows_the_section_content_not_its_path(tmp_path):
 
 
 def test_relaxation_time_step_is_checked_and_keys_the_cache():
-    data = yaml.safe_load((JIU / "quick.yaml").read_text())
+    data = load_yaml((JIU / "quick.yaml").read_text())
     base = parse_case(copy.deepcopy(data), JIU)
     dt_max, _, _ = max_time_step(base)
     data["run"]["preparation"]["relaxation"]["dt_s"] = 2 * dt_max

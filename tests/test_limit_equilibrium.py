@@ -5,20 +5,26 @@ import numpy as np
 import pytest
 
 from slidesim.case import load_case
-from slidesim.limit_equilibrium import (TABLE_5_1_MATERIAL, SlabGeometry, Strength, Strengths,
-                                        critical_water_height, factor_of_safety)
+from slidesim.limit_equilibrium import (
+    TABLE_5_1_MATERIAL,
+    SlabGeometry,
+    Strength,
+    Strengths,
+    critical_water_height,
+    factor_of_safety,
+)
+from slidesim.yaml_input import load_yaml
 
 
 @pytest.fixture(scope="module")
 def case():
     """quick.yaml with every cemented line cemented by the preparation (SR and BF at their
     peak strengths; the bundled file leaves SR at its residual strength)."""
-    import yaml
 
     from slidesim.case import parse_case
 
     path = Path("cases/jiufengershan/quick.yaml")
-    data = yaml.safe_load(path.read_text())
+    data = load_yaml(path.read_text())
     data["run"]["preparation"]["relaxation"].pop("cement_lines_at_rest", None)
     out = parse_case(data, base_dir=path.parent)
     return out

@@ -21,6 +21,7 @@ from tiny import tiny_scene  # noqa: E402
 
 from slidesim.io.hdf5 import read_result  # noqa: E402
 from slidesim.run import CHECKPOINT_NAME, RunSettings, run_scene  # noqa: E402
+from slidesim.yaml_input import load_yaml
 
 
 def _tiny(out: Path, *args: str, check: bool = True) -> subprocess.CompletedProcess:
@@ -180,8 +181,6 @@ def test_case_identity_ignores_comments_but_not_content():
     identity (a checkpoint stays usable), a changed value does not."""
     from pathlib import Path
 
-    import yaml
-
     from slidesim.case import parse_case
     from slidesim.run import case_identity
 
@@ -189,7 +188,7 @@ def test_case_identity_ignores_comments_but_not_content():
     text = path.read_text()
 
     def identity(t):
-        return case_identity(parse_case(yaml.safe_load(t), base_dir=path.parent, source_text=t))
+        return case_identity(parse_case(load_yaml(t), base_dir=path.parent, source_text=t))
 
     commented = "# a note added after the run started\n" + text.replace("\n", "  \n", 3)
     assert identity(commented) == identity(text)

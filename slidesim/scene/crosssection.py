@@ -118,19 +118,17 @@ class CrossSection:
         if unknown:
             raise SectionError(f"unknown section keys {sorted(unknown)}; use 'domains' and 'lines'")
         domains = []
-        for i, dd in enumerate(d.get("domains", [])):
+        for i, dd in enumerate(_list_of_dicts(d.get("domains", []), "domains")):
             _require_keys(dd, ("name", "material", "polygon"), f"domain #{i}")
-            ring = np.asarray(dd["polygon"], dtype=float)
-            if ring.ndim != 2 or ring.shape[1] != 2 or len(ring) < 3:
-                raise SectionError(
-                    f"domain {dd['name']!r}: 'polygon' must be a list of >= 3 [x, y] points")
-            holes = [np.asarray(h, dtype=float) for h in dd.get("holes", [])]
+            what = f"domain {dd['name']!r}"
+            ring = _points(dd["polygon"], f"{what}: 'polygon'", 3)
+            holes = [_points(h, f"{what}: hole", 3) for h in dd.get("holes", []) or []]
             domains.append(Domain(str(dd["name"]), shapely.Polygon(ring, holes), str(dd["material"])))
         lines = []
-        for i, ld in enumerate(d.get("lines", [])):
+        for i, ld in enumerate(_list_of_dicts(d.get("lines", []), "lines")):
             _require_keys(ld, ("name", "role", "points"), f"line #{i}")
-            lines.append(SectionLine(str(ld["name"]), str(ld["role"]),
-                                     np.asarray(ld["points"], dtype=float).reshape(-1, 2)))
+            pts = _points(ld["points"], f"line {ld['name']!r}: 'points'", 1)  # validate() counts
+            lines.append(SectionLine(str(ld["name"]), str(ld["role"]), pts))
         return cls(domains, lines)
 
     @classmethod
@@ -138,18 +136,23 @@ class CrossSection:
         """From a GeoJSON FeatureCollection (path or dict). Feature properties: ``kind``
         (``domain`` or ``line``), ``name``, ``material`` (domains), ``role`` (lines); geometries
         Polygon (domains) and LineString (lines), in projected metres."""
-        if isinstance(path_or_dict, (str, Path)):
-            data = json.loads(Path(path_or_dict).read_text())
-        else:
-            data = path_or_dict
-        if data.get("type") != "FeatureCollection":
+        data = read_json(path_or_dict) if isinstance(path_or_dict, (str, Path)) else path_or_dict
+        if not isinstance(data, dict) or data.get("type") != "FeatureCollection":
             raise SectionError("GeoJSON section must be a FeatureCollection of Polygon/LineString features")
+        features = data.get("features", [])
+        if not isinstance(features, list):
+            raise SectionError("GeoJSON 'features' must be a list of Feature objects")
         domains, lines = [], []
-        for i, feat in enumerate(data.get("features", [])):
+        for i, feat in enumerate(features):
+            if not isinstance(feat, dict):
+                raise SectionError(f"feature #{i}: expected a GeoJSON Feature object, got "
+                                   f"{type(feat).__name__}")
             props = feat.get("properties") or {}
+            if not isinstance(props, dict):
+                raise SectionError(f"feature #{i}: 'properties' must be an object")
             kind = props.get("kind")
             name = props.get("name", f"feature #{i}")
-            geom = shapely.geometry.shape(feat["geometry"])
+            geom = _shape(feat.get("geometry"), f"feature {name!r}")
             if kind == "domain":
                 if "material" not in props:
                     raise SectionError(f"domain {name!r}: add a 'material' property")
@@ -190,7 +193,7 @@ class CrossSection:
         domains: dict[str, tuple[str, str]] = {}
         lines: dict[str, tuple[str, str]] = {}
         doms_list, lines_list = [], []
-        for k, raw in enumerate(Path(path).read_text().splitlines(), start=1):
+        for k, raw in enumerate(read_text(path).splitlines(), start=1):
             text = raw.split("#", 1)[0].strip()
             if not text:
                 continue
@@ -204,6 +207,70 @@ class CrossSection:
             (domains if kind == "domain" else lines)[name] = (wkt, attr)
         _check_duplicates(doms_list + lines_list)
         return cls.from_wkt(domains, lines)
+
+
+def read_text(path) -> str:
+    """The text of a section file (UTF-8, a byte-order mark allowed); :class:`SectionError`
+    naming the file when it cannot be read or is not text."""
+    path = Path(path)
+    if path.is_dir():
+        raise SectionError(f"{str(path)!r} is a folder; give the section file inside it")
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise SectionError(f"cannot read section file {str(path)!r}: {exc.strerror or exc}") from None
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise SectionError(f"section file {path.name!r} is not UTF-8 text (byte {exc.start}); "
+                           "export it again as UTF-8 GeoJSON or WKT") from None
+
+
+def read_json(path) -> object:
+    """Parsed JSON of a section file; :class:`SectionError` with the line and column of a
+    syntax error (an empty or truncated file, binary data)."""
+    text = read_text(path)
+    if not text.strip():
+        raise SectionError(f"section file {Path(path).name!r} is empty; export the section again")
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise SectionError(f"section file {Path(path).name!r} is not valid JSON ({exc.msg} at "
+                           f"line {exc.lineno}, column {exc.colno}); export it again as GeoJSON "
+                           "(a truncated or hand-edited file?)") from None
+
+
+def _list_of_dicts(value, key: str) -> list:
+    if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+        raise SectionError(f"'{key}' must be a list of objects (one per {key[:-1]})")
+    return value
+
+
+def _points(value, what: str, min_points: int) -> np.ndarray:
+    """(k, 2) float array of finite [x, y] points, at least ``min_points``."""
+    try:
+        pts = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise SectionError(f"{what} must be a list of [x, y] numbers in m") from None
+    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < min_points:
+        raise SectionError(f"{what} must be a list of >= {min_points} [x, y] points")
+    if not np.isfinite(pts).all():
+        raise SectionError(f"{what} has a non-finite coordinate (NaN or infinity); give numbers")
+    return pts
+
+
+def _shape(geometry, what: str):
+    """A shapely geometry from a GeoJSON geometry object, finite coordinates checked."""
+    if not isinstance(geometry, dict) or "type" not in geometry:
+        raise SectionError(f"{what}: no geometry (give a Polygon or LineString)")
+    try:
+        geom = shapely.geometry.shape(geometry)
+    except Exception as exc:  # noqa: BLE001 — shapely raises many types on malformed input
+        raise SectionError(f"{what}: malformed {geometry.get('type')} geometry ({exc}); a polygon "
+                           "ring needs >= 4 [x, y] numbers, the last equal to the first") from None
+    if not np.isfinite(shapely.get_coordinates(geom)).all():
+        raise SectionError(f"{what}: a non-finite coordinate (NaN or infinity)")
+    return geom
 
 
 def _require_keys(d: dict, keys, what: str):
@@ -238,7 +305,10 @@ def load_section(spec: dict, base_dir: Path | str = ".") -> CrossSection:
             raise SectionError(f"section file {str(path)!r} not found; paths are relative to the case file")
         suffix = path.suffix.lower()
         if suffix in (".geojson", ".json"):
-            data = json.loads(path.read_text())
+            data = read_json(path)
+            if not isinstance(data, dict):
+                raise SectionError(f"section file {path.name!r}: expected a GeoJSON "
+                                   f"FeatureCollection object, got a JSON {type(data).__name__}")
             if data.get("type") == "FeatureCollection":
                 return CrossSection.from_geojson(data)
             return CrossSection.from_mapping(data)
@@ -261,11 +331,9 @@ def validate(section: CrossSection, materials: set[str] | None = None,
     """
     problems: list[str] = []
     names = [d.name for d in section.domains] + [ln.name for ln in section.lines]
-    seen: set[str] = set()
-    for n in names:
-        if n in seen:
-            problems.append(f"duplicate name {n!r}: every domain and line needs a unique name; rename one")
-        seen.add(n)
+    for n in dict.fromkeys(n for n in names if names.count(n) > 1):
+        problems.append(f"duplicate name {n!r} ({names.count(n)} features): every domain and line "
+                        "needs a unique name; rename all but one")
     if not section.domains and not section.lines:
         raise SectionError("the section is empty: give at least one domain or line")
 
@@ -290,13 +358,20 @@ def validate(section: CrossSection, materials: set[str] | None = None,
         if not isinstance(d.polygon, shapely.Polygon):
             problems.append(f"domain {d.name!r} is a {d.polygon.geom_type}; give a single Polygon")
             continue
-        if not shapely.is_valid(d.polygon):
-            problems.append(
-                f"domain {d.name!r} has an invalid polygon ({shapely.is_valid_reason(d.polygon)}); "
-                f"fix the ring so it does not self-intersect (e.g. reorder its vertices or split it)")
+        if not np.isfinite(shapely.get_coordinates(d.polygon)).all():
+            problems.append(f"domain {d.name!r} has a non-finite vertex (NaN or infinity); give "
+                            "numbers for every vertex")
             continue
-        if d.polygon.area <= 0:
+        if shapely.convex_hull(d.polygon).area <= 0:
             problems.append(f"domain {d.name!r} has zero area; give at least 3 non-collinear vertices")
+            continue
+        if not shapely.is_valid(d.polygon):
+            reason = shapely.is_valid_reason(d.polygon)
+            fix = ("fix the ring so it does not cross itself (reorder its vertices around the "
+                   "outline, or split it in two)" if "elf-intersection" in reason else
+                   "remove repeated or collinear vertices" if "few points" in reason else
+                   "redraw the polygon (one outer ring, holes inside it)")
+            problems.append(f"domain {d.name!r} has an invalid polygon ({reason}); {fix}")
             continue
         valid_domains.append(d)
         if materials is not None and d.material not in materials:

@@ -74,7 +74,7 @@ def test_invalid_polygon_names_reason_and_fix():
     with pytest.raises(SectionError) as e:
         validate(CrossSection.from_mapping(bowtie))
     msg = str(e.value)
-    assert "domain 'bow'" in msg and "Self-intersection" in msg and "does not self-intersect" in msg
+    assert "domain 'bow'" in msg and "Self-intersection" in msg and "does not cross itself" in msg
 
 
 def test_overlapping_domains():
@@ -118,7 +118,7 @@ def test_unknown_material_and_duplicates():
         validate(CrossSection.from_mapping(BOX), materials={"clay"})
     assert "domain 'A' uses unknown material 'sand'" in str(e.value) and "clay" in str(e.value)
     dup = _mapping(lines=BOX["lines"] + [{"name": "A", "role": "wall", "points": [[0, 0], [1, 0]]}])
-    with pytest.raises(SectionError, match="duplicate name 'A'.*rename one"):
+    with pytest.raises(SectionError, match="duplicate name 'A'.*rename all but one"):
         validate(CrossSection.from_mapping(dup))
 
 
