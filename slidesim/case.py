@@ -20,13 +20,13 @@ import difflib
 import hashlib
 import json
 import math
+import re
 import types
 import typing
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, Strict, ValidationError
 from pydantic.types import AllowInfNan
 
@@ -492,6 +492,12 @@ class RunSpec(_Strict):
         default=1.0, gt=0, description="Simulated time between output frames (s)."
     )
     seed: Integer = Field(default=0, description="Random seed of the run (integer).")
+    max_disks: Integer = Field(
+        default=200_000,
+        ge=1,
+        description="Refuse a section expected to hold more disks than this (the estimate "
+        "`slidesim check` prints); raise it for an intended large run.",
+    )
 
 
 class Case(_Strict):
@@ -523,6 +529,12 @@ class Case(_Strict):
     _cross_section: Any = PrivateAttr(default=None)
     _domain_materials: dict[str, str] = PrivateAttr(default_factory=dict)
     _line_roles: dict[str, str] = PrivateAttr(default_factory=dict)
+    _size: Any = PrivateAttr(default=None)
+
+    @property
+    def size_estimate(self) -> Any:
+        """The :class:`~slidesim.scene.size_estimate.SizeEstimate` made when validated."""
+        return self._size
 
     @property
     def source_text(self) -> str:
@@ -1120,7 +1132,34 @@ def _known_names_text(case: Case) -> str:
             f"known lines: {', '.join(case._line_roles) or '(none)'}")
 
 
+NAME_PATTERN = re.compile(r"^\w[\w.+-]*$")
+"""Names of domains, lines and materials: they become HDF5 group names, VTK field names and
+parts of file names, so a letter, digit or _ first, then those and . + - (no /, spaces, or
+control characters)."""
+
+
+def _check_name_text(case: Case, problems: list[Problem]) -> None:
+    where = [(f"materials.{m}", m, "material") for m in case.materials]
+    sec = case.section
+    for i, dom in enumerate(sec.domains or []):
+        where.append((f"section.domains[{i}].name", dom.name, "domain"))
+    for i, line in enumerate(sec.lines or []):
+        where.append((f"section.lines[{i}].name", line.name, "line"))
+    if sec.file is not None:
+        where += [("section.file", n, "domain") for n in case._domain_materials]
+        where += [("section.file", n, "line") for n in case._line_roles]
+    for path, name, kind in where:
+        if len(name) > 64 or not NAME_PATTERN.match(name):
+            problems.append(Problem(path, f"{kind} name {name!r} cannot be used: names become "
+                                    "HDF5 groups and file names",
+                                    "use at most 64 letters, digits and _ . + - , starting with "
+                                    "a letter, digit or _ (e.g. " +
+                                    repr(re.sub(r"[^\w.+-]", "_", name).lstrip(".+-")[:64] or "L1")
+                                    + ")"))
+
+
 def _check_names(case: Case, problems: list[Problem]) -> None:
+    _check_name_text(case, problems)
     domains = case._domain_materials
     lines = case._line_roles
     everything = list(domains) + list(lines)
@@ -1219,11 +1258,47 @@ def _check_triggers(case: Case, problems: list[Problem]) -> None:
         if not path.is_file():
             problems.append(Problem("triggers.seismic.accelerogram", f"file not found: {path}",
                                     "give a CSV (t, a_x, a_y) relative to the case file"))
+        else:
+            from slidesim.errors import InputError
+            from slidesim.loads.seismic import read_accelerogram
+
+            try:  # the parser the run uses, so that what check accepts, run reads
+                read_accelerogram(path)
+            except InputError as exc:
+                problems.append(Problem("triggers.seismic.accelerogram", str(exc),
+                                        "give rows of three numbers t (s), a_x, a_y (m/s²), "
+                                        "times increasing; separators , ; or blanks"))
     er = case.triggers.erosion
     if er is not None and er.line not in lines:
         problems.append(Problem("triggers.erosion.line", f"unknown name '{er.line}' in "
                                 f"triggers.erosion.line; known lines: {', '.join(lines) or '(none)'}",
                                 f"use a line of the section{_closest(er.line, list(lines))}"))
+    elif er is not None and case._cross_section is not None:
+        _check_erosion_reach(case, problems)
+
+
+def _check_erosion_reach(case: Case, problems: list[Problem]) -> None:
+    """The erosion window must sweep some granular domain, or it would remove nothing."""
+    import shapely
+    from shapely import ops
+
+    er = case.triggers.erosion
+    line = shapely.LineString(case._cross_section.line(er.line).points)
+    if er.start_m >= line.length:
+        problems.append(Problem("triggers.erosion.start_m", f"{er.start_m:g} m is beyond the end "
+                                f"of line '{er.line}' ({line.length:.6g} m long): the window "
+                                "would remove nothing", f"give start_m < {line.length:.6g} m"))
+        return
+    thickness = max(m.grains.d_max_m for m in case.materials.values())  # as the run builds it
+    swept = shapely.buffer(ops.substring(line, er.start_m, line.length), thickness,
+                           single_sided=True)
+    domains = shapely.union_all([d.polygon for d in case._cross_section.domains])
+    if shapely.intersection(swept, domains).area <= 0:
+        problems.append(Problem("triggers.erosion", f"the window along '{er.line}' from "
+                                f"{er.start_m:g} m sweeps no domain (it removes disks within "
+                                f"{thickness:g} m on the line's left side): it would remove "
+                                "nothing", "choose a line the domains rest on, or a start_m "
+                                "before the grains"))
 
 
 def max_time_step(case: Case) -> tuple[float, float, str]:
@@ -1311,6 +1386,13 @@ def _cross_check(case: Case) -> list[Problem]:
     if case._line_roles or case._domain_materials:  # names known (else the section failed)
         _check_names(case, problems)
         _check_triggers(case, problems)
+    if not problems and case._cross_section is not None:
+        from slidesim.scene.size_estimate import estimate, size_problem
+
+        case._size = estimate(case)
+        too_big = size_problem(case, case._size)
+        if too_big:
+            problems.append(Problem(*too_big))
     return problems
 
 

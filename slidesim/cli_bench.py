@@ -7,7 +7,7 @@ import json
 import click
 
 from slidesim import bench
-from slidesim.cli_guard import guarded
+from slidesim.cli_guard import FiniteFloat, guarded
 
 
 def _sizes(ctx, param, value: str) -> tuple[int, ...]:
@@ -26,7 +26,7 @@ def _sizes(ctx, param, value: str) -> tuple[int, ...]:
               callback=_sizes, help="Pile sizes, disks, comma separated.")
 @click.option("--steps", default=20, show_default=True, type=click.IntRange(1),
               help="Timed steps per size (a third at 16k, a fifth at ≥ 64k disks).")
-@click.option("--tolerance", default=1e-3, show_default=True, type=click.FloatRange(min=0, min_open=True),
+@click.option("--tolerance", default=1e-3, show_default=True, type=FiniteFloat(min=0, min_open=True),
               help="Gauss–Seidel tolerance of the timed steps.")
 @click.option("--accuracy-size", default=1000, show_default=True, type=click.IntRange(0),
               help="Disks of the accuracy sweep (tolerances 1e-2..1e-4 against 1e-6); 0 skips it.")

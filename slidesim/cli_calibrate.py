@@ -14,7 +14,7 @@ import warnings
 
 import click
 
-from slidesim.cli_guard import guarded
+from slidesim.cli_guard import FiniteFloat, guarded
 
 
 def _bad_input(message: str) -> None:
@@ -84,11 +84,11 @@ def _fmt(q: str, v) -> str:
 
 
 @click.command("calibrate")
-@click.option("--phi-peak", "phi_peak", type=click.FloatRange(0, 90, min_open=True, max_open=True),
+@click.option("--phi-peak", "phi_peak", type=FiniteFloat(min=0, max=90, min_open=True, max_open=True),
               required=True, metavar="DEG", help="target peak friction angle φ*_P, degrees")
-@click.option("--cohesion", type=float, required=True, metavar="PA",
+@click.option("--cohesion", type=FiniteFloat(min=0), required=True, metavar="PA",
               help="target peak cohesion c, N/m (Pa per metre of thickness)")
-@click.option("--phi-res", "phi_res", type=click.FloatRange(0, 90, min_open=True, max_open=True),
+@click.option("--phi-res", "phi_res", type=FiniteFloat(min=0, max=90, min_open=True, max_open=True),
               default=None, metavar="DEG", help="target residual friction angle φ*_R, degrees")
 @click.option("--table", "table_path", type=click.Path(dir_okay=False), default=None,
               help="calibration table (default: the bundled calibration/table_small.json)")

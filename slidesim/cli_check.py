@@ -36,9 +36,13 @@ def check_command(ctx: click.Context, case: Path, as_json: bool) -> None:
         ctx.exit(EXIT_BAD_INPUT)
         return
     resolved = loaded.resolved()
+    size = loaded.size_estimate
     if as_json:
-        click.echo(json.dumps(resolved, ensure_ascii=False))
+        estimate = {"size_estimate": size.as_dict()} if size is not None else {}
+        click.echo(json.dumps({**resolved, **estimate}, ensure_ascii=False))
         return
     click.echo(f"# {case}: valid")
+    if size is not None:
+        click.echo(f"# size: {size.summary()}")
     click.echo(f"# relaxed-scene cache key: {case_cache_key(loaded, 'relaxed')}")
     click.echo(yaml.safe_dump(resolved, sort_keys=False, allow_unicode=True), nl=False)

@@ -8,11 +8,12 @@ Registered in :mod:`slidesim.cli` as ``main.add_command(biaxial_command, "biaxia
 from __future__ import annotations
 
 import json
+import math
 import time
 
 import click
 
-from slidesim.cli_guard import guarded
+from slidesim.cli_guard import FiniteFloat, guarded
 
 
 def _pressures(text: str) -> list[float]:
@@ -20,7 +21,7 @@ def _pressures(text: str) -> list[float]:
         values = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
         raise click.BadParameter(f"{text!r}: give comma-separated pressures in N/m, e.g. 1e6,2e6")
-    if not values or any(v <= 0 for v in values):
+    if not values or any(not math.isfinite(v) or v <= 0 for v in values):
         raise click.BadParameter("pressures must be positive numbers in N/m")
     return values
 
@@ -35,9 +36,9 @@ def _pm(value, ci, scale=1.0, spec=".1f") -> str:
 
 
 @click.command("biaxial")
-@click.option("--mu-s", type=click.FloatRange(min=0), required=True, help="sliding friction μ_s")
-@click.option("--mu-r", type=click.FloatRange(min=0), required=True, help="rolling friction μ_r")
-@click.option("--sigma-a", type=click.FloatRange(min=0), required=True,
+@click.option("--mu-s", type=FiniteFloat(min=0), required=True, help="sliding friction μ_s")
+@click.option("--mu-r", type=FiniteFloat(min=0), required=True, help="rolling friction μ_r")
+@click.option("--sigma-a", type=FiniteFloat(min=0), required=True,
               help="adhesion σ_a, N/m (0: cohesionless)")
 @click.option("--pressures", default="1e6,2e6,4e6,8e6,16e6", show_default=True,
               help="confining pressures, N/m, comma-separated")
@@ -47,11 +48,11 @@ def _pm(value, ci, scale=1.0, spec=".1f") -> str:
 @click.option("--seeds", default=None,
               help="comma-separated seeds: one sample and series per seed (outputs in "
                    "OUT/seed<k>/), summary.json gives the mean over seeds with 95 % intervals")
-@click.option("--dt", type=click.FloatRange(min=0, min_open=True), default=5e-3, show_default=True,
+@click.option("--dt", type=FiniteFloat(min=0, min_open=True), default=5e-3, show_default=True,
               help="time step at p = 1 MN/m, s (scaled by √(1 MN/m / p))")
-@click.option("--strain-max", type=click.FloatRange(min=0, min_open=True), default=0.10,
+@click.option("--strain-max", type=FiniteFloat(min=0, min_open=True), default=0.10,
               show_default=True, help="stop each test at this axial strain ε1")
-@click.option("--tolerance", type=click.FloatRange(min=0, min_open=True), default=1e-3,
+@click.option("--tolerance", type=FiniteFloat(min=0, min_open=True), default=1e-3,
               show_default=True, help="Gauss–Seidel tolerance")
 @click.option("--max-sweeps", type=click.IntRange(min=1), default=200, show_default=True,
               help="Gauss–Seidel sweeps a step at most (a tight tolerance needs thousands: "
@@ -144,18 +145,18 @@ def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, st
 
 
 @click.command("shear")
-@click.option("--mu-s", type=click.FloatRange(min=0), required=True, help="sliding friction μ_s")
-@click.option("--mu-r", type=click.FloatRange(min=0), required=True, help="rolling friction μ_r")
-@click.option("--pressure", type=click.FloatRange(min=0, min_open=True), default=1e6,
+@click.option("--mu-s", type=FiniteFloat(min=0), required=True, help="sliding friction μ_s")
+@click.option("--mu-r", type=FiniteFloat(min=0), required=True, help="rolling friction μ_r")
+@click.option("--pressure", type=FiniteFloat(min=0, min_open=True), default=1e6,
               show_default=True, help="normal stress on the top wall, N/m")
 @click.option("--n", "n_disks", type=click.IntRange(min=20), default=400, show_default=True,
               help="number of disks of the sample")
-@click.option("--gamma", "gamma_max", type=click.FloatRange(min=0, min_open=True), default=2.0,
+@click.option("--gamma", "gamma_max", type=FiniteFloat(min=0, min_open=True), default=2.0,
               show_default=True, help="cumulative shear strain")
 @click.option("--seed", type=int, default=2, show_default=True)
-@click.option("--dt", type=click.FloatRange(min=0, min_open=True), default=5e-3, show_default=True,
+@click.option("--dt", type=FiniteFloat(min=0, min_open=True), default=5e-3, show_default=True,
               help="time step, s")
-@click.option("--tolerance", type=click.FloatRange(min=0, min_open=True), default=5e-3,
+@click.option("--tolerance", type=FiniteFloat(min=0, min_open=True), default=5e-3,
               show_default=True, help="Gauss–Seidel tolerance")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True)
 @click.option("--json", "as_json", is_flag=True, help="print the summary as one JSON object")

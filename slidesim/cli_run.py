@@ -14,7 +14,7 @@ from pathlib import Path
 
 import click
 
-from slidesim.cli_guard import EXIT_BAD_INPUT, emit_error, guarded
+from slidesim.cli_guard import EXIT_BAD_INPUT, FiniteFloat, emit_error, guarded
 
 
 def _resume_hint(kwargs) -> str:
@@ -73,7 +73,7 @@ def _print_summary(s: dict, out: Path) -> None:
 @click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Output directory (default runs/<case folder>).")
 @click.option("--resume", is_flag=True, help="Continue from DIR/checkpoint.pkl.")
-@click.option("--until", "until", type=float, default=None,
+@click.option("--until", "until", type=FiniteFloat(min=0, min_open=True), default=None,
               help="Stop at this time since the relaxed state (s), with a checkpoint.")
 @click.option("--vtk/--no-vtk", default=True, show_default=True, help="Write the VTK series.")
 @click.option("--json", "as_json", is_flag=True, help="Print summary.json instead of text.")
@@ -107,7 +107,7 @@ def run_command(ctx, case: Path, out: Path | None, resume: bool, until: float | 
 @click.command("export-vtk")
 @click.argument("result", type=click.Path(dir_okay=False, path_type=Path))
 @click.argument("directory", type=click.Path(file_okay=False, path_type=Path))
-@click.option("--every", type=int, default=1, show_default=True, help="Every k-th frame.")
+@click.option("--every", type=click.IntRange(min=1), default=1, show_default=True, help="Every k-th frame.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @click.pass_context
 @guarded()

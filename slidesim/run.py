@@ -852,8 +852,9 @@ def trigger_end_time(case) -> float:
         else:
             end = max(end, wt.start_s + wt.final_height_m / wt.rise_rate_m_s)
     if tr.seismic is not None:
-        rows = np.loadtxt(case.path_of(tr.seismic.accelerogram), delimiter=",", ndmin=2,
-                          comments="#", skiprows=_header_rows(case.path_of(tr.seismic.accelerogram)))
+        from slidesim.loads.seismic import read_accelerogram
+
+        rows = read_accelerogram(case.path_of(tr.seismic.accelerogram))  # check's parser
         end = max(end, tr.seismic.start_s + float(rows[-1, 0]))
     if tr.erosion is not None:
         er = tr.erosion
@@ -861,16 +862,6 @@ def trigger_end_time(case) -> float:
         length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
         end = max(end, max(0.0, length - er.start_m) / er.speed_m_s)
     return end
-
-
-def _header_rows(path: Path) -> int:
-    with open(path) as fh:
-        first = fh.readline()
-    try:
-        [float(v) for v in first.replace(";", ",").split(",")]
-        return 0
-    except ValueError:
-        return 1
 
 
 def settings_from_case(case, checkpoint_every: int | None = None) -> RunSettings:

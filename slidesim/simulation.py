@@ -171,6 +171,20 @@ class _History:
         return {f.name: np.array([getattr(s, f.name) for s in self.rows]) for f in fields(StepStats)}
 
 
+def _finite_array(value, what: str, shape) -> np.ndarray:
+    """``value`` as a float array shaped by ``shape(array)``; :class:`InputError` naming
+    ``what`` when it does not convert, does not fit the shape, or holds NaN or infinity."""
+    try:
+        arr = shape(np.asarray(value, dtype=float))
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{what}: {exc}; give numbers of the documented shape") from None
+    bad = np.flatnonzero(~np.isfinite(arr).reshape(len(arr), -1).all(axis=1)) if arr.ndim else []
+    if len(bad):
+        raise InputError(f"{what}: disk {bad[0]} has a non-finite value ({arr[bad[0]]}); "
+                         "give finite numbers")
+    return arr
+
+
 class Simulation:
     """A 2D NSCD simulation: disks, line bodies, an interaction table, loads and a solver.
 
@@ -233,17 +247,32 @@ class Simulation:
             self.table.set(name, name, Interaction(**interaction))
         return g
 
-    def add_disks(self, domain: str, x, r, density: float = 2600.0, v=None) -> slice:
-        """Add disks to a domain: x (k, 2) m, r (k,) or scalar m, density kg/m³."""
+    def add_disks(self, domain: str, x, r, density=2600.0, v=None) -> slice:
+        """Add disks to a domain: centres x (k, 2) m, radii r (k,) or scalar m, density (k,)
+        or scalar kg/m³, velocities v (k, 2) or (2,) m/s (default at rest).
+
+        Every value must be finite (and r, density > 0): :class:`InputError` names the first
+        bad disk, here rather than as a NaN many steps later."""
         group = self.table.index(domain)
         if self.table.kinds[group] != "domain":
             raise InputError(f"{domain!r} is a line, not a domain")
-        r_arr = np.asarray(r, float)
-        if np.any(~np.isfinite(r_arr)) or np.any(r_arr <= 0):
-            raise InputError(f"add_disks({domain!r}): radii must be positive finite lengths in m")
-        if not density > 0:
-            raise InputError(f"add_disks({domain!r}): density = {density} must be > 0 kg/m³")
-        return self.disks.append(x, r, density, group, v)
+        where = f"add_disks({domain!r})"
+        x_arr = _finite_array(x, f"{where}: centres x", lambda a: a.reshape(-1, 2))
+        k = len(x_arr)
+        shape_of = {"radii r": (k,), "density": (k,), "velocities v": (k, 2)}
+        checked = {}
+        for name, value in (("radii r", r), ("density", density), ("velocities v", v)):
+            if value is None:
+                continue
+            checked[name] = _finite_array(
+                value, f"{where}: {name}", lambda a, s=shape_of[name]: np.broadcast_to(a, s))
+        for name, unit in (("radii r", "m"), ("density", "kg/m³")):
+            bad = np.flatnonzero(checked[name] <= 0)
+            if len(bad):
+                raise InputError(f"{where}: {name} of disk {bad[0]} is {checked[name][bad[0]]:g}; "
+                                 f"give a positive value in {unit}")
+        return self.disks.append(x_arr, checked["radii r"], checked["density"], group,
+                                 checked.get("velocities v"))
 
     def add_line(self, name: str, points, **interaction) -> int:
         """A named rigid line (polyline of ≥ 2 points, m), fixed until :meth:`drive_line`."""

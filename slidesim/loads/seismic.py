@@ -34,8 +34,14 @@ def read_accelerogram(path) -> np.ndarray:
     path = Path(path)
     if not path.is_file():
         raise InputError(f"accelerogram {path}: file not found")
+    try:
+        text_lines = path.read_bytes().decode("utf-8-sig").splitlines()
+    except OSError as exc:
+        raise InputError(f"accelerogram {path}: cannot read ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise InputError(f"accelerogram {path}: not a text file (UTF-8 CSV expected)") from None
     rows = []
-    for lineno, line in enumerate(path.read_text().splitlines(), start=1):
+    for lineno, line in enumerate(text_lines, start=1):
         text = line.strip()
         if not text or text.startswith("#"):
             continue
