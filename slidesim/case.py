@@ -1071,13 +1071,17 @@ def _extent_problem(path: str, name: str, width: float, height: float, d_max: fl
 
 
 def _check_extent_inline(case: Case, problems: list[Problem]) -> None:
+    from slidesim.scene.crosssection import looks_like_degrees
+
+    sec = case.section
+    like_deg = looks_like_degrees([p for d in sec.domains or [] for p in d.polygon]
+                                  + [p for ln in sec.lines or [] for p in ln.points])
     for i, dom in enumerate(case.section.domains or []):
         mat = case.materials.get(dom.material)
         if mat is None:
             continue
         xs = [p[0] for p in dom.polygon]
         ys = [p[1] for p in dom.polygon]
-        like_deg = all(abs(x) <= 180 for x in xs) and all(abs(y) <= 90 for y in ys)
         p = _extent_problem(f"section.domains[{i}].polygon", dom.name, max(xs) - min(xs),
                             max(ys) - min(ys), mat.grains.d_max_m, like_deg)
         if p is not None:
@@ -1085,6 +1089,9 @@ def _check_extent_inline(case: Case, problems: list[Problem]) -> None:
 
 
 def _check_extent_file(case: Case, cs: Any, problems: list[Problem]) -> None:
+    from slidesim.scene.crosssection import looks_like_degrees
+
+    like_deg = looks_like_degrees(cs._all_coordinates())
     polygons = _names_and_attr(getattr(cs, "domains", None), "polygon")
     for name, poly in polygons.items():
         mat = case.materials.get(case._domain_materials.get(name, ""))
@@ -1092,7 +1099,6 @@ def _check_extent_file(case: Case, cs: Any, problems: list[Problem]) -> None:
         if mat is None or bounds is None or len(bounds) != 4:
             continue
         x0, y0, x1, y1 = bounds
-        like_deg = max(abs(x0), abs(x1)) <= 180 and max(abs(y0), abs(y1)) <= 90
         p = _extent_problem("section", name, x1 - x0, y1 - y0, mat.grains.d_max_m, like_deg)
         if p is not None:
             problems.append(p)
@@ -1293,7 +1299,7 @@ def _check_erosion_reach(case: Case, problems: list[Problem]) -> None:
     swept = shapely.buffer(ops.substring(line, er.start_m, line.length), thickness,
                            single_sided=True)
     domains = shapely.union_all([d.polygon for d in case._cross_section.domains])
-    if shapely.intersection(swept, domains).area <= 0:
+    if shapely.intersection(swept, domains).area <= 1e-3 * thickness**2:  # slivers along an edge
         problems.append(Problem("triggers.erosion", f"the window along '{er.line}' from "
                                 f"{er.start_m:g} m sweeps no domain (it removes disks within "
                                 f"{thickness:g} m on the line's left side): it would remove "

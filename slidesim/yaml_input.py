@@ -39,9 +39,10 @@ class _StrictLoader(yaml.SafeLoader):
 
     def construct_mapping(self, node, deep=False):
         if isinstance(node, yaml.MappingNode):
-            self.flatten_mapping(node)  # merge keys (<<: *anchor) are not duplicates
             seen: dict = {}
             for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue  # keys merged from an anchor may be overridden: not duplicates
                 key = self.construct_object(key_node, deep=True)
                 try:
                     hash(key)

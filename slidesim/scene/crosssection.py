@@ -319,6 +319,21 @@ def load_section(spec: dict, base_dir: Path | str = ".") -> CrossSection:
 
 
 # ---------------------------------------------------------------------------- validation
+DEGREE_EXTENT = 5.0
+"""A section whose coordinates all fit longitude/latitude ranges and span less than this is
+read as degrees: 5° is over 500 km, 5 m a laboratory slope, not a landslide cross-section."""
+
+
+def looks_like_degrees(xy) -> bool:
+    """Whether the (k, 2) coordinates of a whole section look like longitude/latitude."""
+    xy = np.asarray(xy, float).reshape(-1, 2)
+    if not len(xy) or not np.isfinite(xy).all():
+        return False
+    extent = float(np.max(xy.max(axis=0) - xy.min(axis=0)))
+    return bool(np.all(np.abs(xy[:, 0]) <= 180) and np.all(np.abs(xy[:, 1]) <= 90)
+                and extent < DEGREE_EXTENT)
+
+
 def validate(section: CrossSection, materials: set[str] | None = None,
              support_tolerance: float | None = None) -> None:
     """Check a section before any work; raise :class:`SectionError` listing every problem.
@@ -346,7 +361,7 @@ def validate(section: CrossSection, materials: set[str] | None = None,
     xy = section._all_coordinates()
     if len(xy) and np.all(np.isfinite(xy)):
         extent = float(np.max(xy.max(axis=0) - xy.min(axis=0)))
-        if np.all(np.abs(xy[:, 0]) <= 180) and np.all(np.abs(xy[:, 1]) <= 90) and extent < 5:
+        if looks_like_degrees(xy):
             problems.append(
                 f"the coordinates (extent {extent:.3g}) look like longitude/latitude in degrees; "
                 f"reproject to metres (e.g. UTM) with x along the section and y up")

@@ -287,3 +287,32 @@ def test_velocity_measure_bounds_the_velocity_left_by_the_solver():
     assert tight > loose
     # the forces are off by the velocity error over g Δt: 40 × 1e-8 / 9.81e-3 = 4.1e-5
     assert np.allclose(forces, math.pi * 2600.0 * 9.81 * np.arange(40, 0, -1), rtol=4.1e-5)
+
+
+# ------------------------------------------------------------------ add_disks input checks
+def _one_domain():
+    sim = Simulation(dt=1e-3)
+    sim.add_domain("A", mu_s=0.3)
+    return sim
+
+
+def test_add_disks_takes_a_density_per_disk():
+    sim = _one_domain()
+    sim.add_disks("A", [[0.0, 0.0], [3.0, 0.0]], 0.5, density=np.array([2000.0, 3000.0]))
+    np.testing.assert_allclose(sim.disks.mass, np.pi * 0.25 * np.array([2000.0, 3000.0]))
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    (dict(x=[[0.0, np.nan]], r=0.5), "centres x: disk 0 has a non-finite"),
+    (dict(x=[[0.0, 0.0], [np.inf, 1.0]], r=0.5), "centres x: disk 1 has a non-finite"),
+    (dict(x=[[0.0, 0.0]], r=0.5, density=np.inf), "density: disk 0 has a non-finite"),
+    (dict(x=[[0.0, 0.0]], r=0.5, density=-1.0), "density of disk 0 is -1"),
+    (dict(x=[[0.0, 0.0]], r=[0.5, 0.6]), "radii r:"),
+    (dict(x=[[0.0, 0.0]], r=0.5, v=[np.nan, 0.0]), "velocities v: disk 0"),
+    (dict(x="corner", r=0.5), "centres x:"),
+])
+def test_add_disks_refuses_bad_arrays_where_they_enter(kwargs, words):
+    sim = _one_domain()
+    with pytest.raises(InputError, match=words):
+        sim.add_disks("A", **kwargs)
+    assert sim.disks.n == 0  # nothing half-added

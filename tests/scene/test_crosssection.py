@@ -168,3 +168,86 @@ def test_plot_section_writes_png(tmp_path):
 
     path = plot_section(reference_section(), tmp_path / "section.png")
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# ------------------------------------------------------------- unreadable section files
+_POLY = {"type": "Polygon", "coordinates": [[[0, 0], [20, 0], [20, 10], [0, 10], [0, 0]]]}
+
+
+def _feature(geometry, **props):
+    return {"type": "Feature", "properties": {"kind": "domain", "name": "A", "material": "sand",
+                                              **props}, "geometry": geometry}
+
+
+def _collection(*features):
+    return json.dumps({"type": "FeatureCollection", "features": list(features)})
+
+
+@pytest.mark.parametrize("text, words", [
+    ("", "is empty"),
+    ('{"type": "FeatureCollection", "features": [{"type": "Fea', "not valid JSON"),
+    ("\x00\x01binary", "not valid JSON"),
+    ("[1, 2]", "got a JSON list"),
+    ('{"type": "FeatureCollection", "features": 5}', "'features' must be a list"),
+    (_collection(3), "feature #0: expected a GeoJSON Feature"),
+    (_collection(_feature(None)), "no geometry"),
+    (_collection({"type": "Feature", "properties": {"kind": "domain", "name": "A",
+                                                    "material": "sand"}}), "no geometry"),
+    (_collection(_feature({"type": "Polygon", "coordinates": [[["a", "b"], ["c", "d"],
+                                                                 ["e", "f"], ["a", "b"]]]})),
+     "malformed Polygon"),
+    (_collection(_feature({"type": "Polygon", "coordinates": [[[0, 0], [1, 1]]]})),
+     "malformed Polygon"),
+    (_collection(_feature({"type": "Polygon", "coordinates": [[[0, 0], [9, 0], [float("nan"), 5],
+                                                                 [0, 0]]]})), "non-finite"),
+])
+def test_unreadable_geojson_is_a_section_error(tmp_path, text, words):
+    path = tmp_path / "s.geojson"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(SectionError, match=words):
+        load_section({"file": "s.geojson"}, tmp_path)
+
+
+def test_non_utf8_and_byte_order_mark(tmp_path):
+    path = tmp_path / "s.geojson"
+    path.write_bytes(b"\xff\xfe{}")
+    with pytest.raises(SectionError, match="not UTF-8"):
+        load_section({"file": "s.geojson"}, tmp_path)
+    path.write_text("\ufeff" + _collection(_feature(_POLY)), encoding="utf-8")
+    assert load_section({"file": "s.geojson"}, tmp_path).domain_names == ["A"]
+
+
+@pytest.mark.parametrize("mapping, words", [
+    ({"domains": [{"name": "A", "material": "s", "polygon": [["a", 1], [2, 3], [4, 5]]}]},
+     "list of \\[x, y\\] numbers"),
+    ({"domains": [{"name": "A", "material": "s", "polygon": [[0, 0], [1, float("inf")], [2, 0]]}]},
+     "non-finite"),
+    ({"domains": "A"}, "'domains' must be a list"),
+    ({"lines": [{"name": "L", "role": "wall", "points": [[0, 0], [1]]}]}, "list of"),
+])
+def test_malformed_mapping_is_a_section_error(mapping, words):
+    with pytest.raises(SectionError, match=words):
+        CrossSection.from_mapping(mapping)
+
+
+def test_zero_area_and_nan_polygons_get_their_own_fix():
+    flat = _mapping(domains=[{"name": "flat", "material": "sand",
+                              "polygon": [[0, 0], [10, 0], [20, 0]]}])
+    with pytest.raises(SectionError, match="zero area; give at least 3 non-collinear"):
+        validate(CrossSection.from_mapping(flat))
+
+
+def test_a_name_used_three_times_is_reported_once():
+    lines = BOX["lines"] + [{"name": "A", "role": "wall", "points": [[0, 0], [1, 0]]},
+                            {"name": "A", "role": "wall", "points": [[0, 1], [1, 1]]}]
+    with pytest.raises(SectionError) as e:
+        validate(CrossSection.from_mapping(_mapping(lines=lines)))
+    assert str(e.value).count("duplicate name 'A'") == 1 and "(3 features)" in str(e.value)
+
+
+def test_a_small_section_in_metres_is_not_called_degrees():
+    from slidesim.scene.crosssection import looks_like_degrees
+
+    assert looks_like_degrees([[120.1, 23.8], [120.12, 23.81]])          # lon/lat, 0.02° across
+    assert not looks_like_degrees([[0, 0], [20, 0], [20, 10]])            # a 20 m lab slope
+    assert not looks_like_degrees([[0, 0], [1400, 537]])

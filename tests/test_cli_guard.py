@@ -1,0 +1,117 @@
+"""Exit codes and the error guard every command shares: no traceback, JSON under --json."""
+
+from __future__ import annotations
+
+import json
+
+import click
+import pytest
+from click.testing import CliRunner
+
+from slidesim.cli import main
+from slidesim.cli_guard import (EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERNAL, EXIT_INTERRUPTED,
+                                EXIT_NOT_RELAXED, FiniteFloat, SlidesimGroup, guarded)
+from slidesim.errors import InputError, RelaxationFailedError, SolverDivergedError
+
+
+def _group_raising(exc: BaseException) -> click.Group:
+    @click.group(cls=SlidesimGroup)
+    def group():
+        pass
+
+    @group.command("boom")
+    @click.option("--json", "as_json", is_flag=True)
+    @guarded(lambda kwargs: "resume with: slidesim run CASE --resume")
+    def boom(as_json):
+        raise exc
+
+    return group
+
+
+@pytest.mark.parametrize("exc, code, words", [
+    (InputError("mu_s must be ≥ 0"), EXIT_BAD_INPUT, "bad input: mu_s"),
+    (SolverDivergedError("NaN at step 12"), EXIT_FAILED, "the run failed: NaN"),
+    (RelaxationFailedError("max velocity 3 m/s > 0.01 m/s"), EXIT_NOT_RELAXED, "did not relax"),
+    (PermissionError(13, "Permission denied", "/ro/out"), EXIT_BAD_INPUT, "cannot write /ro/out"),
+    (TypeError("unsupported format string passed to NoneType"), EXIT_INTERNAL, "internal error"),
+    (KeyboardInterrupt(), EXIT_INTERRUPTED, "interrupted; resume with"),
+])
+@pytest.mark.parametrize("as_json", [False, True])
+def test_every_exception_maps_to_its_exit_code_without_traceback(exc, code, words, as_json,
+                                                                 monkeypatch):
+    monkeypatch.delenv("SLIDESIM_DEBUG", raising=False)
+    result = CliRunner().invoke(_group_raising(exc), ["boom"] + (["--json"] if as_json else []))
+    assert result.exit_code == code, result.output
+    assert isinstance(result.exception, SystemExit)  # not the original exception: no traceback
+    assert "Traceback" not in result.output
+    if as_json:
+        payload = json.loads(result.stdout)
+        assert payload["ok"] is False and payload["exit_code"] == code and words in payload["error"]
+    else:
+        assert words in result.stderr and result.stdout == ""
+
+
+def test_internal_error_is_one_line_naming_the_place():
+    result = CliRunner().invoke(_group_raising(ZeroDivisionError("float division by zero")),
+                                ["boom"])
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "ZeroDivisionError" in lines[0] and "test_cli_guard.py:" in lines[0]
+
+
+def test_debug_variable_lets_the_traceback_through(monkeypatch):
+    monkeypatch.setenv("SLIDESIM_DEBUG", "1")
+    result = CliRunner().invoke(_group_raising(ZeroDivisionError("x")), ["boom"])
+    assert isinstance(result.exception, ZeroDivisionError)
+
+
+@pytest.mark.parametrize("text", ["nan", "inf", "-inf", "NaN", "abc", ""])
+def test_finite_float_refuses_non_numbers(text):
+    with pytest.raises(click.BadParameter):
+        FiniteFloat(min=0).convert(text, None, None)
+
+
+def test_finite_float_bounds():
+    t = FiniteFloat(min=0, min_open=True, max=90)
+    assert t.convert("1e-3", None, None) == 1e-3 and t.convert("90", None, None) == 90
+    for bad in ("0", "-1", "90.5"):
+        with pytest.raises(click.BadParameter):
+            t.convert(bad, None, None)
+
+
+@pytest.mark.parametrize("args", [
+    ["biaxial", "--mu-s", "0.3", "--mu-r", "0.1", "--sigma-a", "1e5", "--dt", "nan"],
+    ["biaxial", "--mu-s", "inf", "--mu-r", "0.1", "--sigma-a", "1e5"],
+    ["biaxial", "--mu-s", "0.3", "--mu-r", "0.1", "--sigma-a", "1e5", "--tolerance", "nan"],
+    ["biaxial", "--mu-s", "0.3", "--mu-r", "0.1", "--sigma-a", "1e5", "--pressures", "1e6,nan"],
+    ["shear", "--mu-s", "0.3", "--mu-r", "0.1", "--pressure", "inf"],
+    ["calibrate", "--phi-peak", "nan", "--cohesion", "1e5"],
+    ["calibrate", "--phi-peak", "30", "--cohesion", "-5"],
+])
+@pytest.mark.parametrize("as_json", [False, True])
+def test_bad_number_flags_exit_2_before_any_work(args, as_json, tmp_path):
+    out = tmp_path / "out"
+    if args[0] in ("biaxial", "shear"):
+        args = args + ["--out", str(out)]
+    result = CliRunner().invoke(main, args + (["--json"] if as_json else []))
+    assert result.exit_code == EXIT_BAD_INPUT, result.output
+    assert not out.exists()  # refused while parsing: no sample built, nothing written
+    if as_json:
+        assert json.loads(result.stdout)["ok"] is False
+
+
+@pytest.mark.parametrize("args", [
+    ["run", "CASE", "--until", "-1"], ["run", "CASE", "--until", "nan"],
+    ["export-vtk", "RESULT", "OUT", "--every", "0"], ["export-vtk", "RESULT", "OUT", "--every", "-3"],
+])
+def test_run_and_export_flags_are_checked(args, tmp_path):
+    args = [str(tmp_path / a) if a.isupper() else a for a in args]
+    result = CliRunner().invoke(main, args + ["--json"])
+    assert result.exit_code == EXIT_BAD_INPUT
+    assert "Invalid value" in json.loads(result.stdout)["error"]
+
+
+def test_unknown_command_and_option_print_json_under_json():
+    for args in (["nosuch", "--json"], ["check", "--nosuch", "--json"]):
+        result = CliRunner().invoke(main, args)
+        assert result.exit_code == EXIT_BAD_INPUT
+        assert json.loads(result.stdout)["exit_code"] == EXIT_BAD_INPUT
