@@ -839,6 +839,26 @@ def _problem_from_pydantic(err: dict[str, Any]) -> Problem:
         return Problem(path, f"expected {what}, got {got!r}", fix)
     if kind in ("bool_type", "bool_parsing"):
         return Problem(path, f"expected true or false, got {got!r}", "write true or false")
+    shapes = {"tuple_type": ("a pair [a, b]", "write [x, y] in m, or [t (s), h (m)]"),
+              "list_type": ("a list [...]", "write a YAML list, e.g. [[0, 0], [10, 0], [10, 5]]"),
+              "dict_type": ("a mapping {key: value}", "write the keys of this section as "
+                            "key: value (see docs/case-schema.md)"),
+              "model_type": ("a mapping {key: value}", "write the keys of this section as "
+                             "key: value (see docs/case-schema.md)"),
+              "string_type": ("a text value", "write a name or text (quote it if it looks "
+                              "like a number)")}
+    if kind in shapes:
+        what, fix = shapes[kind]
+        return Problem(path, f"expected {what}, got {got!r}"[:200], fix)
+    if kind in ("too_long", "too_short"):
+        if loc and isinstance(got, (list, tuple)) and kind == "too_long" and len(got) > 2 and \
+                all(not isinstance(v, (list, dict)) for v in got):
+            return Problem(path, f"expected a pair [a, b], got {len(got)} values",
+                           "write each row as [a, b]")
+        limit = ctx.get("min_length" if kind == "too_short" else "max_length", "?")
+        return Problem(path, f"has {ctx.get('actual_length', '?')} item(s); "
+                       f"{'at least' if kind == 'too_short' else 'at most'} {limit} needed",
+                       "see docs/case-schema.md for this key")
     if kind == "literal_error":
         return Problem(path, f"invalid value {got!r}", f"use one of {ctx.get('expected', '?')}")
     return Problem(path, err["msg"], "see docs/case-schema.md for this key")

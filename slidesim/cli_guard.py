@@ -59,6 +59,21 @@ def emit_error(as_json: bool, message: str, code: int, **extra) -> None:
     sys.exit(code)
 
 
+EXIT_BROKEN_PIPE = 141
+"""128 + SIGPIPE, what a shell reports for a command whose reader closed the pipe."""
+
+
+def _quiet_broken_pipe() -> None:
+    """Leave without a message when stdout's reader has closed it (Python's documented way:
+    point stdout at devnull so that the interpreter's final flush does not fail again)."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):  # stdout is not a real file (a test runner's buffer)
+        pass
+    sys.exit(EXIT_BROKEN_PIPE)
+
+
 def _case_problems(exc) -> list[dict[str, str]]:
     return exc.as_dicts() if hasattr(exc, "as_dicts") else []
 
@@ -104,6 +119,8 @@ def guarded(interrupt_hint=None):
                 return func(*args, **kwargs)
             except (click.exceptions.Exit, click.ClickException, click.Abort, SystemExit):
                 raise
+            except BrokenPipeError:  # the reader went away (`slidesim check CASE | head`)
+                _quiet_broken_pipe()
             except KeyboardInterrupt:
                 hint = interrupt_hint(kwargs) if interrupt_hint else ""
                 emit_error(as_json, "interrupted" + (f"; {hint}" if hint else ""),
@@ -137,6 +154,8 @@ class SlidesimGroup(click.Group):
             sys.exit(exc.exit_code)
         except (click.Abort, KeyboardInterrupt):
             emit_error(as_json, "interrupted", EXIT_INTERRUPTED)
+        except BrokenPipeError:
+            _quiet_broken_pipe()
         except Exception as exc:  # noqa: BLE001
             code, message = _classify(exc)
             if code == EXIT_INTERNAL and os.environ.get(DEBUG_ENV):

@@ -319,6 +319,9 @@ def load_section(spec: dict, base_dir: Path | str = ".") -> CrossSection:
 
 
 # ---------------------------------------------------------------------------- validation
+MAX_COORDINATE = 1e8
+"""m: larger coordinates are not a cross-section (UTM northings stay below 1e7 m)."""
+
 DEGREE_EXTENT = 5.0
 """A section whose coordinates all fit longitude/latitude ranges and span less than this is
 read as degrees: 5° is over 500 km, 5 m a laboratory slope, not a landslide cross-section."""
@@ -359,6 +362,10 @@ def validate(section: CrossSection, materials: set[str] | None = None,
             problems.append(f"line {ln.name!r} has non-finite coordinates; fix its points")
 
     xy = section._all_coordinates()
+    if len(xy) and np.isfinite(xy).all() and np.abs(xy).max() > MAX_COORDINATE:
+        raise SectionError(f"a coordinate is {np.abs(xy).max():.3g} m from the origin, beyond "
+                           f"{MAX_COORDINATE:.0e} m; give projected metres (shift the section "
+                           "near the origin if needed)")
     if len(xy) and np.all(np.isfinite(xy)):
         extent = float(np.max(xy.max(axis=0) - xy.min(axis=0)))
         if looks_like_degrees(xy):
