@@ -1,6 +1,7 @@
 """The ``slidesim`` command line: parse, call the library, print. No physics here.
 
-Exit codes (INTERFACES.md): 0 success, 1 the run failed (e.g. the solver diverged), 2 bad input.
+Exit codes (:mod:`slidesim.cli_guard`, docs/cli.md): 0 success, 1 the run failed (e.g. the
+solver diverged), 2 bad input, 3 the slope did not relax, 70 internal error, 130 interrupted.
 """
 
 from __future__ import annotations
