@@ -14,12 +14,12 @@ import warnings
 
 import click
 
-from slidesim.cli_guard import FiniteFloat, guarded
+from slidesim.cli_guard import EXIT_FAILED, FiniteFloat, emit_error, guarded
+from slidesim.errors import InputError
 
 
 def _bad_input(message: str) -> None:
-    click.echo(f"error: {message}", err=True)
-    sys.exit(2)
+    raise InputError(message)  # the guard prints it (JSON under --json) and exits 2
 
 
 @click.command("sweep")
@@ -67,8 +67,7 @@ def sweep_command(spec_path, out_path, scheduler, n_workers, retry_failed, as_js
     except SpecError as exc:
         _bad_input(str(exc))
     except Exception as exc:  # noqa: BLE001 — the cluster or a worker failed: exit 1
-        click.echo(f"error: {type(exc).__name__}: {exc}", err=True)
-        sys.exit(1)
+        emit_error(as_json, f"the sweep failed: {type(exc).__name__}: {exc}", EXIT_FAILED)
     if as_json:
         click.echo(json.dumps(report.as_dict()))
     else:

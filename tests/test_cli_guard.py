@@ -115,3 +115,23 @@ def test_unknown_command_and_option_print_json_under_json():
         result = CliRunner().invoke(main, args)
         assert result.exit_code == EXIT_BAD_INPUT
         assert json.loads(result.stdout)["exit_code"] == EXIT_BAD_INPUT
+
+
+@pytest.mark.parametrize("args", [
+    ["check", "MISSING.yaml"],
+    ["run", "MISSING.yaml"],
+    ["prepare", "MISSING.yaml"],
+    ["export-vtk", "MISSING.h5", "OUT"],
+    ["calibrate", "--phi-peak", "30", "--cohesion", "1e5", "--table", "MISSING.json"],
+    ["sweep", "MISSING.yaml", "--out", "T.json"],
+    ["bench", "--sizes", "ten"],
+    ["verify", "--case", "nosuch"],
+    ["biaxial", "--mu-s", "0.3"],
+])
+def test_every_command_prints_json_on_bad_input(args, tmp_path):
+    args = [str(tmp_path / a) if a.isupper() or a.startswith("MISSING") else a for a in args]
+    result = CliRunner().invoke(main, args + ["--json"])
+    assert result.exit_code == EXIT_BAD_INPUT, result.output
+    assert isinstance(result.exception, SystemExit)
+    payload = json.loads(result.stdout)
+    assert payload.get("ok", payload.get("valid")) is False
