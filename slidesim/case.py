@@ -93,8 +93,26 @@ class SectionSpec(_Strict):
 
     file: str | None = Field(
         default=None,
-        description="GeoJSON or WKT file with the domains and lines, relative to the case "
-        "file; coordinates in projected metres (x along the slide direction, y up).",
+        description="Section file relative to the case file: GeoJSON (.geojson, .json), WKT "
+        "(.wkt), GeoPackage (.gpkg, extra `gis`) or DXF (.dxf, extra `cad`); coordinates in "
+        "projected metres (x along the slide direction, y up). docs/sections.md: from QGIS.",
+    )
+    lines_file: str | None = Field(
+        default=None,
+        description="A second file holding the lines, when `file` holds only the domains.",
+    )
+    domains_layer: str | None = Field(
+        default=None, description="GeoPackage: the layer of the domain polygons (default: "
+        "every layer's polygons).",
+    )
+    lines_layer: str | None = Field(
+        default=None, description="GeoPackage: the layer of the lines (default: every "
+        "layer's lines).",
+    )
+    fields: dict[Literal["name", "material", "role", "kind"], str] | None = Field(
+        default=None,
+        description="Attribute names of the file's features when not name, material, role "
+        "(e.g. {name: layer_id, material: unit}).",
     )
     domains: list[DomainSpec] | None = Field(
         default=None, description="Inline domains (instead of `file`)."
@@ -530,6 +548,12 @@ class Case(_Strict):
     _domain_materials: dict[str, str] = PrivateAttr(default_factory=dict)
     _line_roles: dict[str, str] = PrivateAttr(default_factory=dict)
     _size: Any = PrivateAttr(default=None)
+    _section_notes: list[str] = PrivateAttr(default_factory=list)
+
+    @property
+    def section_notes(self) -> list[str]:
+        """What reading the section file changed (Z dropped, parts joined, units converted)."""
+        return list(self._section_notes)
 
     @property
     def size_estimate(self) -> Any:
@@ -630,6 +654,8 @@ class Case(_Strict):
         d["section"] = {k: v for k, v in d["section"].items() if v is not None}
         if self.section.file is not None:
             d["section"]["file"] = str(self.path_of(self.section.file))
+            if self.section.lines_file is not None:
+                d["section"]["lines_file"] = str(self.path_of(self.section.lines_file))
         d["lines"] = self.resolved_lines()
         wt = self.triggers.water_table
         if wt is not None:
@@ -957,16 +983,24 @@ def _check_section(case: Case, problems: list[Problem]) -> None:
         problems.append(Problem("section", "no geometry: neither `file` nor `domains`/`lines`",
                                 "add file: PATH.geojson, or inline domains: and lines:"))
         return
+    if sec.file is None and (sec.lines_file or sec.domains_layer or sec.lines_layer or sec.fields):
+        problems.append(Problem("section", "lines_file, domains_layer, lines_layer and fields "
+                                "go with `file`", "add file: or remove them"))
+        return
     if sec.file is not None:
-        path = case.path_of(sec.file)
-        if path.is_dir():
-            problems.append(Problem("section.file", f"{path} is a folder, not a section file",
-                                    "give the .geojson, .json or .wkt file inside it"))
-            return
-        if not path.is_file():
-            problems.append(Problem("section.file", f"file not found: {path}",
-                                    "give a path relative to the case file"))
-            return
+        for key in ("file", "lines_file"):
+            if getattr(sec, key) is None:
+                continue
+            path = case.path_of(getattr(sec, key))
+            if path.is_dir():
+                problems.append(Problem(f"section.{key}", f"{path} is a folder, not a section "
+                                        "file", "give the .geojson, .gpkg, .dxf or .wkt file "
+                                        "inside it"))
+                return
+            if not path.is_file():
+                problems.append(Problem(f"section.{key}", f"file not found: {path}",
+                                        "give a path relative to the case file"))
+                return
     else:
         if not sec.domains:
             problems.append(Problem("section.domains", "no domains", "add at least one domain"))
@@ -1007,7 +1041,10 @@ def _check_section(case: Case, problems: list[Problem]) -> None:
         return
     spec = sec.model_dump(mode="json", exclude_none=True)
     try:
-        cs = crosssection.load_section(spec, case.base_dir)
+        from slidesim.scene import section_files
+
+        roles = {name: spec_.role for name, spec_ in case.lines.items() if spec_.role}
+        cs = section_files.load_section(spec, case.base_dir, line_roles=roles)
         # Inline materials were checked above with exact paths; let validate() see them as known
         # so the same mistake is not reported twice.
         materials = set(case.materials)
@@ -1031,6 +1068,7 @@ def _check_section(case: Case, problems: list[Problem]) -> None:
                            if not (p.path.startswith("section.domains") and "degrees" in p.message)]
         return
     case._cross_section = cs
+    case._section_notes = list(getattr(cs, "notes", []))
     if sec.file is not None:
         case._domain_materials = {
             k: (v if v is not None else k)

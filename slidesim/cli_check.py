@@ -39,9 +39,12 @@ def check_command(ctx: click.Context, case: Path, as_json: bool) -> None:
     size = loaded.size_estimate
     if as_json:
         estimate = {"size_estimate": size.as_dict()} if size is not None else {}
-        click.echo(json.dumps({**resolved, **estimate}, ensure_ascii=False))
+        notes = {"section_notes": loaded.section_notes} if loaded.section_notes else {}
+        click.echo(json.dumps({**resolved, **estimate, **notes}, ensure_ascii=False))
         return
     click.echo(f"# {case}: valid")
+    for note in loaded.section_notes:
+        click.echo(f"# note: {note}")
     if size is not None:
         click.echo(f"# size: {size.summary()}")
     click.echo(f"# relaxed-scene cache key: {case_cache_key(loaded, 'relaxed')}")

@@ -6,12 +6,12 @@ from .crosssection import (
     Domain,
     SectionError,
     SectionLine,
-    load_section,
     reference_section,
     unsupported_points,
     validate,
 )
 from .deposition import Packing, deposit
+from .section_files import load_section
 from .sizes import SieveCurve, SizeDistributionError, UniformByNumber, UniformByVolume
 
 __all__ = [

@@ -4,8 +4,8 @@ A cross-section (SPEC §4, thesis 5.2) is drawn along the slide direction in pro
 (x along the section, y up). Each polygon is a :class:`Domain` that deposition fills with disks;
 each :class:`SectionLine` is a rigid polyline of the box (rupture surface, buttress, ...).
 
-Constructors read the same content from a plain mapping, a GeoJSON FeatureCollection or WKT;
-:func:`validate` rejects a section before any work is done, with a message that names the feature
+Constructors read a plain mapping or WKT; files (GeoJSON, WKT, GeoPackage, DXF) are read by
+:mod:`slidesim.scene.section_files`. :func:`validate` rejects a section before any work is done, with a message that names the feature
 and says how to fix it.
 
 WKT text file format (``*.wkt``), one feature per line, ``#`` starts a comment::
@@ -18,10 +18,8 @@ Names, materials and roles are single words (no spaces).
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 import shapely
@@ -72,6 +70,8 @@ class CrossSection:
 
     domains: list[Domain] = field(default_factory=list)
     lines: list[SectionLine] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    """What reading the file changed (Z dropped, parts joined, units converted), for the user."""
 
     # ------------------------------------------------------------------ look-up
     def domain(self, name: str) -> Domain:
@@ -132,44 +132,6 @@ class CrossSection:
         return cls(domains, lines)
 
     @classmethod
-    def from_geojson(cls, path_or_dict) -> "CrossSection":
-        """From a GeoJSON FeatureCollection (path or dict). Feature properties: ``kind``
-        (``domain`` or ``line``), ``name``, ``material`` (domains), ``role`` (lines); geometries
-        Polygon (domains) and LineString (lines), in projected metres."""
-        data = read_json(path_or_dict) if isinstance(path_or_dict, (str, Path)) else path_or_dict
-        if not isinstance(data, dict) or data.get("type") != "FeatureCollection":
-            raise SectionError("GeoJSON section must be a FeatureCollection of Polygon/LineString features")
-        features = data.get("features", [])
-        if not isinstance(features, list):
-            raise SectionError("GeoJSON 'features' must be a list of Feature objects")
-        domains, lines = [], []
-        for i, feat in enumerate(features):
-            if not isinstance(feat, dict):
-                raise SectionError(f"feature #{i}: expected a GeoJSON Feature object, got "
-                                   f"{type(feat).__name__}")
-            props = feat.get("properties") or {}
-            if not isinstance(props, dict):
-                raise SectionError(f"feature #{i}: 'properties' must be an object")
-            kind = props.get("kind")
-            name = props.get("name", f"feature #{i}")
-            geom = _shape(feat.get("geometry"), f"feature {name!r}")
-            if kind == "domain":
-                if "material" not in props:
-                    raise SectionError(f"domain {name!r}: add a 'material' property")
-                if geom.geom_type != "Polygon":
-                    raise SectionError(f"domain {name!r}: geometry is {geom.geom_type}; use a Polygon")
-                domains.append(Domain(str(name), geom, str(props["material"])))
-            elif kind == "line":
-                if "role" not in props:
-                    raise SectionError(f"line {name!r}: add a 'role' property (e.g. {', '.join(LINE_ROLES)})")
-                if geom.geom_type != "LineString":
-                    raise SectionError(f"line {name!r}: geometry is {geom.geom_type}; use a LineString")
-                lines.append(SectionLine(str(name), str(props["role"]), shapely.get_coordinates(geom)))
-            else:
-                raise SectionError(f"feature {name!r}: property 'kind' must be 'domain' or 'line', got {kind!r}")
-        return cls(domains, lines)
-
-    @classmethod
     def from_wkt(cls, domains: dict[str, tuple[str, str]],
                  lines: dict[str, tuple[str, str]] | None = None) -> "CrossSection":
         """From ``domains = {name: (wkt POLYGON, material)}``, ``lines = {name: (wkt LINESTRING, role)}``."""
@@ -186,58 +148,6 @@ class CrossSection:
                 raise SectionError(f"line {name!r}: WKT is {geom.geom_type}; use LINESTRING")
             lns.append(SectionLine(name, role, shapely.get_coordinates(geom)))
         return cls(doms, lns)
-
-    @classmethod
-    def from_wkt_file(cls, path) -> "CrossSection":
-        """From a ``*.wkt`` text file (format in the module docstring)."""
-        domains: dict[str, tuple[str, str]] = {}
-        lines: dict[str, tuple[str, str]] = {}
-        doms_list, lines_list = [], []
-        for k, raw in enumerate(read_text(path).splitlines(), start=1):
-            text = raw.split("#", 1)[0].strip()
-            if not text:
-                continue
-            parts = text.split(None, 3)
-            if len(parts) < 4 or parts[0] not in ("domain", "line"):
-                raise SectionError(
-                    f"{path}:{k}: expected 'domain <name> <material> POLYGON (...)' or "
-                    f"'line <name> <role> LINESTRING (...)'")
-            kind, name, attr, wkt = parts
-            (doms_list if kind == "domain" else lines_list).append(name)
-            (domains if kind == "domain" else lines)[name] = (wkt, attr)
-        _check_duplicates(doms_list + lines_list)
-        return cls.from_wkt(domains, lines)
-
-
-def read_text(path) -> str:
-    """The text of a section file (UTF-8, a byte-order mark allowed); :class:`SectionError`
-    naming the file when it cannot be read or is not text."""
-    path = Path(path)
-    if path.is_dir():
-        raise SectionError(f"{str(path)!r} is a folder; give the section file inside it")
-    try:
-        raw = path.read_bytes()
-    except OSError as exc:
-        raise SectionError(f"cannot read section file {str(path)!r}: {exc.strerror or exc}") from None
-    try:
-        return raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise SectionError(f"section file {path.name!r} is not UTF-8 text (byte {exc.start}); "
-                           "export it again as UTF-8 GeoJSON or WKT") from None
-
-
-def read_json(path) -> object:
-    """Parsed JSON of a section file; :class:`SectionError` with the line and column of a
-    syntax error (an empty or truncated file, binary data)."""
-    text = read_text(path)
-    if not text.strip():
-        raise SectionError(f"section file {Path(path).name!r} is empty; export the section again")
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise SectionError(f"section file {Path(path).name!r} is not valid JSON ({exc.msg} at "
-                           f"line {exc.lineno}, column {exc.colno}); export it again as GeoJSON "
-                           "(a truncated or hand-edited file?)") from None
 
 
 def _list_of_dicts(value, key: str) -> list:
@@ -259,20 +169,6 @@ def _points(value, what: str, min_points: int) -> np.ndarray:
     return pts
 
 
-def _shape(geometry, what: str):
-    """A shapely geometry from a GeoJSON geometry object, finite coordinates checked."""
-    if not isinstance(geometry, dict) or "type" not in geometry:
-        raise SectionError(f"{what}: no geometry (give a Polygon or LineString)")
-    try:
-        geom = shapely.geometry.shape(geometry)
-    except Exception as exc:  # noqa: BLE001 — shapely raises many types on malformed input
-        raise SectionError(f"{what}: malformed {geometry.get('type')} geometry ({exc}); a polygon "
-                           "ring needs >= 4 [x, y] numbers, the last equal to the first") from None
-    if not np.isfinite(shapely.get_coordinates(geom)).all():
-        raise SectionError(f"{what}: a non-finite coordinate (NaN or infinity)")
-    return geom
-
-
 def _require_keys(d: dict, keys, what: str):
     missing = [k for k in keys if k not in d]
     if missing:
@@ -286,39 +182,6 @@ def _read_wkt(wkt: str, what: str):
         raise SectionError(f"{what}: cannot parse WKT ({exc}); write e.g. 'POLYGON ((0 0, 10 0, 10 5, 0 0))'") from None
 
 
-def _check_duplicates(names):
-    seen = set()
-    for n in names:
-        if n in seen:
-            raise SectionError(f"duplicate name {n!r}: every domain and line needs a unique name; rename one")
-        seen.add(n)
-
-
-def load_section(spec: dict, base_dir: Path | str = ".") -> CrossSection:
-    """A section from a case entry: ``{"file": "x.geojson" | "x.json" | "x.wkt"}`` (relative to
-    ``base_dir``) or inline ``{"domains": [...], "lines": [...]}`` (see :meth:`CrossSection.from_mapping`)."""
-    if "file" in spec:
-        if set(spec) - {"file"}:
-            raise SectionError("a section given by 'file' takes no other keys")
-        path = Path(base_dir) / spec["file"]
-        if not path.exists():
-            raise SectionError(f"section file {str(path)!r} not found; paths are relative to the case file")
-        suffix = path.suffix.lower()
-        if suffix in (".geojson", ".json"):
-            data = read_json(path)
-            if not isinstance(data, dict):
-                raise SectionError(f"section file {path.name!r}: expected a GeoJSON "
-                                   f"FeatureCollection object, got a JSON {type(data).__name__}")
-            if data.get("type") == "FeatureCollection":
-                return CrossSection.from_geojson(data)
-            return CrossSection.from_mapping(data)
-        if suffix == ".wkt":
-            return CrossSection.from_wkt_file(path)
-        raise SectionError(f"section file {path.name!r}: use .geojson, .json or .wkt")
-    return CrossSection.from_mapping(spec)
-
-
-# ---------------------------------------------------------------------------- validation
 MAX_COORDINATE = 1e8
 """m: larger coordinates are not a cross-section (UTM northings stay below 1e7 m)."""
 

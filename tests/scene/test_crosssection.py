@@ -9,11 +9,11 @@ import shapely
 from slidesim.scene.crosssection import (
     CrossSection,
     SectionError,
-    load_section,
     reference_section,
     unsupported_points,
     validate,
 )
+from slidesim.scene.section_files import from_geojson, load_section
 
 BOX = {
     "domains": [{"name": "A", "material": "sand", "polygon": [[0, 0], [20, 0], [20, 10], [0, 10]]}],
@@ -143,11 +143,16 @@ def test_geojson_feature_errors():
     gj = {"type": "FeatureCollection", "features": [
         {"type": "Feature", "properties": {"kind": "domain", "name": "A"},
          "geometry": {"type": "Polygon", "coordinates": [[[0, 0], [1, 0], [1, 1], [0, 0]]]}}]}
-    with pytest.raises(SectionError, match="domain 'A': add a 'material' property"):
-        CrossSection.from_geojson(gj)
+    assert from_geojson(gj).domain("A").material == "A"  # no material: the domain's name
+    gj["features"].append({"type": "Feature", "properties": {"name": "SR"},
+                           "geometry": {"type": "LineString", "coordinates": [[0, 0], [1, 0]]}})
+    with pytest.raises(SectionError, match="line 'SR': add a 'role' property .* lines.SR.role"):
+        from_geojson(gj)
+    assert from_geojson(gj, line_roles={"SR": "rupture_surface"}).line("SR").role == \
+        "rupture_surface"
     gj["features"][0]["properties"] = {"kind": "blob", "name": "A"}
     with pytest.raises(SectionError, match="'kind' must be 'domain' or 'line'"):
-        CrossSection.from_geojson(gj)
+        from_geojson(gj)
 
 
 def test_reference_section_dimensions():
