@@ -304,11 +304,16 @@ def from_dxf(path, line_roles: dict | None = None) -> CrossSection:
         if kind == "LWPOLYLINE":
             pts = np.asarray([p[:2] for p in entity.get_points("xy")], float) * scale
             is_closed = bool(entity.closed)
+            if entity.has_arc:
+                out.notes.append(f"DXF layer {entity.dxf.layer!r}: arc segments replaced by "
+                                 "their chords (add vertices along arcs to keep their shape)")
         elif kind == "POLYLINE":
-            pts = np.asarray([v.dxf.location[:2] for v in entity.vertices], float) * scale
+            pts = np.asarray([(v.dxf.location.x, v.dxf.location.y) for v in entity.vertices],
+                             float) * scale
             is_closed = bool(entity.is_closed)
         elif kind == "LINE":
-            pts = np.asarray([entity.dxf.start[:2], entity.dxf.end[:2]], float) * scale
+            a, b = entity.dxf.start, entity.dxf.end
+            pts = np.asarray([(a.x, a.y), (b.x, b.y)], float) * scale
             is_closed = False
         else:
             continue
