@@ -33,10 +33,9 @@ import numpy as np
 
 from slidesim import step as phases
 from slidesim.packing import settled_pile
+from slidesim.bench_defaults import SIZES, SOLVERS
 from slidesim.simulation import SolverSettings
 
-SIZES = (1000, 4000, 16000, 64000)
-"""Default pile sizes, disks."""
 DT = 1e-3
 """s, the time step of the benchmark scenes."""
 D_MIN, D_MAX = 0.8, 1.2
@@ -251,11 +250,6 @@ class SolverPoint:
     floor_error_reference: float  # |N_floor − N_floor,ref| / W, mean floor load over the steps
     force_error_reference: float  # ‖f − f_ref‖ / ‖f_ref‖ at the last step
     nonconverged_steps: int
-
-
-SOLVERS = ("gauss_seidel", "coloured_gauss_seidel", "gauss_seidel+anderson",
-           "coloured_gauss_seidel+anderson", "mprgp")
-"""The solver variants compared: a method, "+anderson" for the accelerated sweeps."""
 
 
 def solver_settings(variant: str, tolerance: float, max_sweeps: int) -> SolverSettings:

@@ -6,7 +6,7 @@ import json
 
 import click
 
-from slidesim import bench
+from slidesim.bench_defaults import SIZES, SOLVERS
 from slidesim.cli_guard import FiniteFloat, guarded
 
 
@@ -22,7 +22,7 @@ def _sizes(ctx, param, value: str) -> tuple[int, ...]:
 
 @click.command("bench")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object instead of tables.")
-@click.option("--sizes", default=",".join(str(n) for n in bench.SIZES), show_default=True,
+@click.option("--sizes", default=",".join(str(n) for n in SIZES), show_default=True,
               callback=_sizes, help="Pile sizes, disks, comma separated.")
 @click.option("--steps", default=20, show_default=True, type=click.IntRange(1),
               help="Timed steps per size (a third at 16k, a fifth at ≥ 64k disks).")
@@ -31,7 +31,7 @@ def _sizes(ctx, param, value: str) -> tuple[int, ...]:
 @click.option("--accuracy-size", default=1000, show_default=True, type=click.IntRange(0),
               help="Disks of the accuracy sweep (tolerances 1e-2..1e-4 against 1e-6); 0 skips it.")
 @click.option("--method", default="gauss_seidel", show_default=True,
-              type=click.Choice(bench.SOLVERS),
+              type=click.Choice(SOLVERS),
               help="Contact solver of the timed sizes (mprgp: tolerance in m/s).")
 @click.option("--solvers-size", default=1000, show_default=True, type=click.IntRange(0),
               help="Disks of the solver comparison (every solver at 1e-3 and 1e-4 m/s against "
@@ -41,6 +41,8 @@ def bench_command(as_json: bool, sizes, steps: int, tolerance: float, accuracy_s
                   method: str, solvers_size: int) -> None:
     """Benchmark steps on dense settled piles: ms per step by phase, Gauss–Seidel throughput,
     sweeps per step, the error against the solver tolerance, and the solvers side by side."""
+    from slidesim import bench
+
     def progress(res):
         if not as_json:
             click.echo(f"  {res.n_disks:>6} disks: {res.step_ms:9.1f} ms/step "

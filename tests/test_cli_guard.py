@@ -135,3 +135,14 @@ def test_every_command_prints_json_on_bad_input(args, tmp_path):
     assert isinstance(result.exception, SystemExit)
     payload = json.loads(result.stdout)
     assert payload.get("ok", payload.get("valid")) is False
+
+
+def test_help_does_not_load_the_engine():
+    """`slidesim --help` stays fast: the command modules import numba only when they run."""
+    import subprocess
+    import sys
+
+    code = "import sys, slidesim.cli; print(sorted(m for m in ('numba', 'h5py', 'matplotlib', " \
+           "'dask') if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
