@@ -339,6 +339,14 @@ def run_sweep(spec: SweepSpec, out, scheduler: str | None = None, n_workers: int
 
     label = "none (nothing to compute)" if not todo else (scheduler or "LocalCluster")
     if todo:
+        try:
+            import dask  # noqa: F401 — the optional extra `dask`
+            import distributed  # noqa: F401
+        except ImportError:
+            from slidesim.errors import InputError
+
+            raise InputError("sweeps run on Dask, which is not installed: pip install "
+                             "'slidesim[dask]'") from None
         if scheduler == "synchronous":
             import dask
 
