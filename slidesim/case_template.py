@@ -18,10 +18,10 @@ class SlopeOptions:
     """What ``slidesim init`` asks for (SI units; angles in degrees)."""
 
     dip_deg: float = 21.0
-    length_m: float = 300.0
-    thicknesses_m: tuple[float, ...] = (10.0, 10.0)
-    d_min_m: float = 2.0
-    d_max_m: float = 5.0
+    length_m: float = 800.0
+    thicknesses_m: tuple[float, ...] = (12.0, 12.0)
+    d_min_m: float = 3.0
+    d_max_m: float = 8.0
     density_kg_m3: float = 2600.0
     mu_s: float = 0.3
     mu_r: float = 0.1
@@ -78,8 +78,10 @@ materials:
 {others}
 lines:
   # Strength of the named lines. SR starts at its residual, friction-only strength
-  # (tan {math.degrees(math.atan(o.sr_mu_s)):.1f} deg): the slab rests on it and against BF.
-  SR: {{mu_s: {o.sr_mu_s:g}, mu_r: {o.mu_r:g}, sigma_a_n_m: 0.0}}
+  # (tan {math.degrees(math.atan(o.sr_mu_s)):.1f} deg): the slab rests on it and against BF. Once a disk has slid
+  # d_c_m along SR its friction has fallen linearly to mu_c (slip weakening, docs/loads.md).
+  SR: {{mu_s: {o.sr_mu_s:g}, mu_r: {o.mu_r:g}, sigma_a_n_m: 0.0,
+        slip_weakening: {{mu_0: {o.sr_mu_s:g}, mu_c: 0.0, d_c_m: 5.0}}}}
   BF: {{mu_s: 0.7, mu_r: {o.mu_r:g}, sigma_a_n_m: {o.sigma_a_n_m:g},
         residual: {{mu_s: 0.5, sigma_a_n_m: 0.0}}}}
   SS: {{mu_s: 0.2, mu_r: {o.mu_r:g}, sigma_a_n_m: 0.0}}

@@ -31,13 +31,13 @@ def _thicknesses(ctx, param, value: str) -> tuple[float, ...]:
               help="Folder to write case.yaml and section.geojson into.")
 @click.option("--dip-deg", type=FiniteFloat(min=0, max=40, min_open=True), default=21.0,
               show_default=True, help="Dip of the rupture surface SR (degrees).")
-@click.option("--length-m", type=FiniteFloat(min=0, min_open=True), default=300.0,
+@click.option("--length-m", type=FiniteFloat(min=0, min_open=True), default=800.0,
               show_default=True, help="Length of SR along the dip (m).")
-@click.option("--layers", "thicknesses", default="10,10", show_default=True,
+@click.option("--layers", "thicknesses", default="12,12", show_default=True,
               callback=_thicknesses, help="Layer thicknesses normal to SR, bottom first (m).")
-@click.option("--d-min-m", type=FiniteFloat(min=0, min_open=True), default=2.0,
+@click.option("--d-min-m", type=FiniteFloat(min=0, min_open=True), default=3.0,
               show_default=True, help="Smallest grain diameter (m).")
-@click.option("--d-max-m", type=FiniteFloat(min=0, min_open=True), default=5.0,
+@click.option("--d-max-m", type=FiniteFloat(min=0, min_open=True), default=8.0,
               show_default=True, help="Largest grain diameter (m).")
 @click.option("--mu-s", type=FiniteFloat(min=0), default=0.3, show_default=True,
               help="Sliding friction between grains.")
