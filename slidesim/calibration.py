@@ -26,7 +26,6 @@ import hashlib
 import json
 import math
 import os
-import tempfile
 import time
 import warnings
 from dataclasses import asdict, dataclass, field
@@ -197,27 +196,15 @@ def load_table(path) -> dict:
 
 
 def write_table_atomic(table: dict, path) -> None:
-    """Write the table to a temporary file beside ``path`` and ``os.replace`` it: a reader (or
-    an interrupted sweep) never sees a half-written table."""
+    """Write the table atomically (:mod:`slidesim.io.atomic`): a reader (or an interrupted
+    sweep) never sees a half-written table."""
+    from slidesim.io.atomic import write_text
     from slidesim.labtests.mohr_coulomb import _finite
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     text = json.dumps(_finite(table), indent=1, allow_nan=False)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600; a table is an ordinary file
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_text(path, text)
 
 
 # --------------------------------------------------------------------------- one grid point

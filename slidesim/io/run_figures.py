@@ -28,6 +28,26 @@ def _plt():
     return plt
 
 
+def _save(fig, path: Path) -> Path:
+    """Write ``fig`` as a PNG atomically (:mod:`slidesim.io.atomic`) and close it."""
+    from slidesim.io.atomic import atomic_path
+
+    plt = _plt()
+    try:
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=110, format="png")
+    finally:
+        plt.close(fig)
+    return path
+
+
+def _fmt(value, spec: str, unit: str = "") -> str:
+    """A summary number for a title; "—" where it is missing (null, e.g. a diverged run)."""
+    if value is None or not np.isfinite(value):
+        return "—"
+    return f"{value:{spec}}{unit}"
+
+
 def _shade_phases(ax, phases: dict, t_end: float) -> None:
     order = ["static", "destabilisation", "triggering", "propagation"]
     starts = [(name, phases.get(name)) for name in order if phases.get(name) is not None]
@@ -65,13 +85,12 @@ def boundary_forces(res, path: Path) -> Path:
     hc = summary.get("critical_water_height_m")
     if hc is not None and summary.get("critical_time_s") is not None:
         axw.axvline(summary["critical_time_s"], color="k", lw=0.8)
-        axw.annotate(f"failure: h_w = {hc:.1f} m", (summary["critical_time_s"], hc), fontsize=8)
+        axw.annotate(f"failure: h_w = {_fmt(hc, '.1f', ' m')}", (summary["critical_time_s"], hc),
+                     fontsize=8)
     axw.set(xlabel="time since the relaxed state (s)", ylabel="water level (m)")
     axw.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def _snapshot_frames(res) -> list[int]:
@@ -144,9 +163,7 @@ def snapshots(res, path: Path) -> Path:
     axes[-1, 0].set_xlabel("x (m, along the slide direction)")
     fig.suptitle("Snapshots coloured by layer (cf. thesis fig. 5.10)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def deposit_profile(res, path: Path) -> Path:
@@ -170,8 +187,8 @@ def deposit_profile(res, path: Path) -> Path:
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     s = res.summary
-    ax.set_title(f"Deposit thickness; front travel {s.get('runout_front_m', float('nan')):.0f} m, "
-                 f"centre of mass travel {s.get('runout_com_m', float('nan')):.0f} m", fontsize=9)
+    ax.set_title(f"Deposit thickness; front travel {_fmt(s.get('runout_front_m'), '.0f', ' m')}, "
+                 f"centre of mass travel {_fmt(s.get('runout_com_m'), '.0f', ' m')}", fontsize=9)
     cmap = plt.get_cmap("tab10")
     ax2.stackplot(p1.x_m, p1.by_domain_m, labels=names,
                   colors=[cmap(i % 10) for i in range(len(names))])
@@ -180,9 +197,7 @@ def deposit_profile(res, path: Path) -> Path:
     ax2.legend(fontsize=7, ncol=len(names))
     ax2.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def energy(res, path: Path) -> Path:
@@ -205,9 +220,7 @@ def energy(res, path: Path) -> Path:
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _save(fig, path)
 
 
 def make_figures(result, out_dir) -> list[Path]:

@@ -14,10 +14,14 @@ In ParaView: open ``result.pvd``, apply *Glyph* (sphere or 2D glyph, scale by ``
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
+
+FRAME_NAME = re.compile(r"frame_\d{5,}\.vtu")
+"""Names of the frame files this module writes (and may remove when stale)."""
 
 
 def _frame_mesh(res, k: int):
@@ -101,9 +105,15 @@ def _section_mesh(res):
 
 def export_vtk(result_path, out_dir, every: int = 1) -> Path:
     """Write ``out_dir/result.pvd``, ``frame_NNNNN.vtu`` (every ``every``-th frame) and
-    ``section.vtu`` from a ``result.h5``; returns the .pvd path."""
+    ``section.vtu`` from a ``result.h5``; returns the .pvd path.
+
+    Each file is written atomically (:mod:`slidesim.io.atomic`); ``frame_NNNNN.vtu`` files of
+    an earlier export into the same folder that this one does not write are removed, so the
+    folder holds one series.
+    """
     import meshio
 
+    from slidesim.io.atomic import atomic_path, write_text
     from slidesim.io.hdf5 import read_result
 
     res = result_path if hasattr(result_path, "data") else read_result(result_path)
@@ -113,15 +123,19 @@ def export_vtk(result_path, out_dir, every: int = 1) -> Path:
     entries = []
     for k in range(0, len(times), max(1, every)):
         name = f"frame_{k:05d}.vtu"
-        meshio.write(out / name, _frame_mesh(res, k), binary=True)
+        with atomic_path(out / name) as tmp:
+            meshio.write(tmp, _frame_mesh(res, k), file_format="vtu", binary=True)
         entries.append((float(times[k]), name))
-    meshio.write(out / "section.vtu", _section_mesh(res), binary=True)
+    written = {name for _, name in entries}
+    for stale in out.glob("frame_*.vtu"):
+        if stale.name not in written and FRAME_NAME.fullmatch(stale.name):
+            stale.unlink()
+    with atomic_path(out / "section.vtu") as tmp:
+        meshio.write(tmp, _section_mesh(res), file_format="vtu", binary=True)
     pvd = out / "result.pvd"
     body = "\n".join(f'    <DataSet timestep="{t:.9g}" group="" part="0" file={quoteattr(f)}/>'
                      for t, f in entries)
-    tmp = pvd.with_name(pvd.name + ".tmp")
-    tmp.write_text('<?xml version="1.0"?>\n'
-                   '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n'
-                   "  <Collection>\n" + body + "\n  </Collection>\n</VTKFile>\n")
-    tmp.replace(pvd)
+    write_text(pvd, '<?xml version="1.0"?>\n'
+               '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n'
+               "  <Collection>\n" + body + "\n  </Collection>\n</VTKFile>\n")
     return pvd
