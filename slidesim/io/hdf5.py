@@ -10,19 +10,23 @@ Shapes: n = disks at the start of the run (removed disks — erosion — become 
 frames), f = output frames, s = time steps, c = contacts of all frames together, k = points of
 a section line. Times are seconds since the relaxed state (the start of the triggers).
 
-The file is written to ``NAME.tmp`` and moved into place with :func:`os.replace`, so a reader
-never sees a half-written result.
+The file is written atomically (:mod:`slidesim.io.atomic`), so a reader never sees a
+half-written result. Every dataset carries a ``sha256`` attribute, the digest of its values as
+written (:func:`dataset_digest`); the reader recomputes it and refuses a file whose data
+changed (:class:`CorruptResultError`, naming the dataset).
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from slidesim.errors import InputError
 
 FORMAT_VERSION = 1
 """Bumped when the layout below changes meaning."""
@@ -139,18 +143,42 @@ def field_for(path: str) -> OutputField:
     raise KeyError(f"{path!r} is not in the output registry slidesim.io.hdf5.FIELDS")
 
 
+class CorruptResultError(InputError):
+    """A result file whose data no longer match what was written (a dataset unreadable, or its
+    sha256 differs): CLI exit code 2, the dataset named."""
+
+
+def dataset_digest(values) -> str:
+    """sha256 (hex) of a dataset's values as stored: dtype, shape and bytes of a numeric
+    array; shape and the UTF-8 text of a string array."""
+    arr = np.asarray(values)
+    digest = hashlib.sha256()
+    if arr.dtype.kind in "OUS":
+        items = [v.decode("utf-8") if isinstance(v, bytes) else str(v) for v in arr.ravel()]
+        digest.update(json.dumps([list(arr.shape), items], ensure_ascii=False).encode("utf-8"))
+    else:
+        arr = np.ascontiguousarray(arr)
+        digest.update(f"{arr.dtype.str}{arr.shape}".encode("ascii"))
+        digest.update(arr.tobytes())
+    return digest.hexdigest()
+
+
 def write_result(path: str | Path, datasets: dict[str, Any], attrs: dict[str, Any]) -> Path:
     """Write ``datasets`` (concrete path → array) and root ``attrs`` to ``path`` atomically.
 
-    Every dataset must be in :data:`FIELDS` (its units and description are attached); strings go
-    in as UTF-8 variable-length strings.
+    Every dataset must be in :data:`FIELDS` (its units and description are attached, and the
+    ``sha256`` of its values, :func:`dataset_digest`); strings go in as UTF-8 variable-length
+    strings.
     """
     import h5py
 
+    from slidesim.io.atomic import atomic_path
+
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
+    for name in datasets:
+        field_for(name)  # refuse an unregistered dataset before any file is made
     str_dtype = h5py.string_dtype("utf-8")
-    with h5py.File(tmp, "w") as f:
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
         f.attrs["format"] = "slidesim-result"
         f.attrs["format_version"] = FORMAT_VERSION
         for key, value in attrs.items():
@@ -159,17 +187,18 @@ def write_result(path: str | Path, datasets: dict[str, Any], attrs: dict[str, An
             spec = field_for(name)
             arr = np.asarray(data)
             if arr.dtype.kind in "UO":
-                ds = f.create_dataset(name, data=np.asarray(arr, dtype=object), dtype=str_dtype)
-            elif arr.dtype == bool:
-                ds = f.create_dataset(name, data=arr.astype(np.uint8))
+                arr = np.asarray(arr, dtype=object)
+                ds = f.create_dataset(name, data=arr, dtype=str_dtype)
             else:
+                if arr.dtype == bool:
+                    arr = arr.astype(np.uint8)
                 big = arr.size > 4096
                 ds = f.create_dataset(name, data=arr, compression="gzip" if big else None,
                                       compression_opts=4 if big else None)
             ds.attrs["units"] = spec.units
             ds.attrs["description"] = spec.description
             ds.attrs["shape"] = spec.shape
-    os.replace(tmp, path)
+            ds.attrs["sha256"] = dataset_digest(arr)
     return path
 
 
@@ -194,14 +223,30 @@ class Result:
 
             def visit(name, obj):
                 if isinstance(obj, h5py.Dataset):
-                    arr = obj[()]
-                    if obj.dtype.kind == "O":
-                        arr = np.array([a.decode() if isinstance(a, bytes) else a for a in arr],
-                                       dtype=object)
-                    self.data[name] = arr
+                    self.data[name] = self._read(name, obj)
                     self.units[name] = obj.attrs.get("units", "")
 
             f.visititems(visit)
+
+    def _read(self, name: str, obj) -> np.ndarray:
+        """A dataset's values, checked against the ``sha256`` written with them (files from
+        before the checksums have none and are read as they are)."""
+        fix = "run the case again, or restore the file from a copy"
+        try:
+            arr = obj[()]
+        except OSError as exc:  # a damaged chunk: HDF5's filters refuse it
+            raise CorruptResultError(f"{self.path}: dataset {name} cannot be read ({exc}); the "
+                                     f"file is damaged: {fix}") from None
+        if obj.dtype.kind == "O":
+            arr = np.array([a.decode() if isinstance(a, bytes) else a for a in arr], dtype=object)
+        expected = obj.attrs.get("sha256")
+        if expected is not None:
+            expected = expected.decode() if isinstance(expected, bytes) else str(expected)
+            if dataset_digest(arr) != expected:
+                raise CorruptResultError(
+                    f"{self.path}: dataset {name} is corrupted (its sha256 differs from the one "
+                    f"written with it): {fix}")
+        return arr
 
     def __getitem__(self, name: str) -> np.ndarray:
         return self.data[name]
@@ -252,18 +297,35 @@ def registry_markdown() -> str:
         "- `DIR/vtk/`: `result.pvd` and one `frame_NNNNN.vtu` per output frame (disks as points, "
         "contacts as lines), plus `section.vtu` (the lines of the section), for ParaView; the "
         "same files come from `slidesim export-vtk DIR/result.h5 VTKDIR`;",
-        "- `DIR/checkpoint.pkl`: the latest checkpoint (`--resume` continues from it), written "
-        "every 10 s of simulated time and once more at the end of the run, where it stays (the "
-        "final state; delete it once the run is done: 28 MB for quick.yaml, 234 MB for "
-        "full.yaml). It carries the identity of the prepared scene (its cache "
-        "key) and of the case's content (`slidesim.run.case_identity`: the validated case, not "
-        "its file's text), and `--resume` refuses a checkpoint whose identity differs: a "
-        "changed value refuses, an edited comment does not.",
+        "- `DIR/checkpoint.npz`: the latest checkpoint (`--resume` continues from it), written "
+        "every 10 s of simulated time, on Ctrl-C at the end of the current step, and once more "
+        "at the end of the run, where it stays (the final state; delete it once the run is "
+        "done: 28 MB for quick.yaml, 234 MB for full.yaml). It is data only "
+        "(`slidesim.io.checkpoint`: a NumPy archive of arrays and JSON, read with "
+        "`allow_pickle=False`, never a pickle), with a schema version and a sha256 of its "
+        "content: an empty, truncated, altered or foreign file is refused (exit 2) rather "
+        "than resumed from, and so is the pickled `checkpoint.pkl` of earlier versions. It "
+        "carries the identity of the prepared scene (its cache key) and of the case's content "
+        "(`slidesim.run.case_identity`: the validated case, not its file's text), and "
+        "`--resume` refuses a checkpoint whose identity differs: a changed value refuses, an "
+        "edited comment does not;",
+        "- `DIR/.slidesim.lock`: the folder's lock while a run writes into it (a second run "
+        "into the same `--out` stops at once, exit 2).",
+        "",
+        "Every file is written atomically (a temporary file of a random name in the same "
+        "folder, then renamed: a reader never sees half a file, and no link planted in the "
+        "folder is followed). A folder that holds a run (result.h5, summary.json or a "
+        "checkpoint) is refused unless `--resume` continues it or `--overwrite` replaces it; "
+        "`--overwrite` removes only the files listed above (and the run's figures and VTK "
+        "series), nothing else in the folder. The folder is checked writable before the "
+        "preparation starts.",
         "",
         "## result.h5",
         "",
         "Every dataset carries the attributes `units` (`1`: dimensionless or a count/flag), "
-        "`description` and `shape`. Shapes: n = disks at the start of the run (removed disks "
+        "`description`, `shape` and `sha256`, the digest of its values as written "
+        "(`slidesim.io.hdf5.dataset_digest`); `read_result` and `slidesim export-vtk` "
+        "recompute it and refuse a file whose data changed (exit 2, the dataset named). Shapes: n = disks at the start of the run (removed disks "
         "become NaN in later frames), f = output frames, s = time steps, c = contacts of all "
         "frames together, k = points of a line. Times are seconds since the relaxed state, "
         "which is when the triggers start. `{line}` stands for each named line of the section "
