@@ -1,8 +1,9 @@
 """``slidesim prepare CASE [--out DIR] [--json]``: the relaxed, bonded slope of a case (cached).
 
-Exit codes (INTERFACES.md): 0 relaxed; 1 the relaxation did not reach its criterion (the scene
-is still cached and its figures written, so the numbers can be inspected) or the solver
-diverged; 2 bad input.
+Exit codes (:mod:`slidesim.cli_guard`): 0 relaxed; 1 the solver diverged; 2 bad input (the
+case, or a cache or --out folder that cannot be written); 3 the relaxation did not reach its
+criterion (named; the scene is still cached and its figures written, so the numbers can be
+inspected).
 """
 
 from __future__ import annotations
@@ -16,11 +17,8 @@ from pathlib import Path
 import click
 
 from slidesim.case import CaseError, load_case
-from slidesim.cli_guard import guarded
+from slidesim.cli_guard import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_NOT_RELAXED, guarded
 from slidesim.errors import SolverDivergedError
-
-EXIT_FAILED = 1
-EXIT_BAD_INPUT = 2
 
 
 def _progress_printer(stream):
@@ -43,6 +41,9 @@ def _progress_printer(stream):
         elif stage == "bonds":
             click.echo(f"  {info['n_bonds']} bonds created: " + ", ".join(
                 f"{k} {v}" for k, v in info["by_kind"].items()), file=stream)
+        elif stage == "cache" and info.get("waiting"):
+            click.echo(f"  waiting for another preparation of this scene ({info['path']})",
+                       file=stream)
         elif stage == "cache":
             click.echo(f"  {'loaded from' if info['hit'] else 'cached in'} {info['path']}",
                        file=stream)
@@ -83,6 +84,12 @@ def prepare_command(ctx: click.Context, case: Path, out_dir: Path | None, cache_
             click.echo(str(exc), err=True)
         ctx.exit(EXIT_BAD_INPUT)
         return
+    from slidesim.io.atomic import write_text
+    from slidesim.io.folders import require_writable
+
+    if out_dir is not None:  # before any work
+        require_writable(out_dir, "the figures folder (--out)",
+                         "choose a writable folder with --out, or fix its permissions")
     progress = None if as_json else _progress_printer(sys.stderr)
     try:
         with warnings.catch_warnings():
@@ -97,9 +104,13 @@ def prepare_command(ctx: click.Context, case: Path, out_dir: Path | None, cache_
         ctx.exit(EXIT_FAILED)
         return
     summary = {"ok": scene.relaxation.reached, "case": str(case), **scene.summary()}
+    if not scene.relaxation.reached:
+        from slidesim.run import relaxation_failure
+
+        summary["error"] = relaxation_failure(scene.relaxation)
+        summary["exit_code"] = EXIT_NOT_RELAXED
     if out_dir is not None:
-        Path(out_dir).mkdir(parents=True, exist_ok=True)
-        (Path(out_dir) / "preparation.json").write_text(json.dumps(summary, indent=1))
+        write_text(Path(out_dir) / "preparation.json", json.dumps(summary, indent=1))
     if as_json:
         click.echo(json.dumps(summary, ensure_ascii=False))
     else:
@@ -117,7 +128,6 @@ def prepare_command(ctx: click.Context, case: Path, out_dir: Path | None, cache_
         for path in scene.figures:
             click.echo(f"  figure: {path}")
         if not rel.reached:
-            click.echo("NOT RELAXED: the scene did not reach static equilibrium within "
-                       "run.preparation.relaxation.max_time_s (see above)", err=True)
+            click.echo(f"NOT RELAXED: {summary['error']}", err=True)
     if not scene.relaxation.reached:
-        ctx.exit(EXIT_FAILED)
+        ctx.exit(EXIT_NOT_RELAXED)

@@ -1,9 +1,11 @@
 """``slidesim run`` and ``slidesim export-vtk``: parse, call :mod:`slidesim.run`, print.
 
 Exit codes (:mod:`slidesim.cli_guard`): 0 success, 1 the run failed (the solver diverged; the
-message says where and what to change), 2 bad input (invalid case, missing checkpoint for
---resume, not a result file), 3 the slope did not relax, 130 interrupted (with the --resume
-command).
+message says where and what to change, summary.json has status "diverged"), 2 bad input
+(invalid case; missing, damaged or foreign checkpoint for --resume; an --out that cannot be
+written, is in use by another run or holds a run without --overwrite; not a result file, or a
+corrupted one), 3 the slope did not relax (its preparation missed a criterion, named), 130
+interrupted (with the --resume command when a checkpoint was written).
 """
 
 from __future__ import annotations
@@ -18,7 +20,11 @@ from slidesim.cli_guard import EXIT_BAD_INPUT, emit_error, guarded
 
 
 def _resume_hint(kwargs) -> str:
+    from slidesim.run import CHECKPOINT_NAME
+
     case, out = kwargs.get("case"), kwargs.get("out") or _default_out(kwargs.get("case"))
+    if not (Path(out) / CHECKPOINT_NAME).is_file():
+        return "no checkpoint was written yet: run the case again to start"
     return (f"continue from the last checkpoint with: slidesim run {case} --out {out} --resume")
 
 
@@ -72,7 +78,10 @@ def _print_summary(s: dict, out: Path) -> None:
 @click.argument("case", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Output directory (default runs/<case folder>).")
-@click.option("--resume", is_flag=True, help="Continue from DIR/checkpoint.pkl.")
+@click.option("--resume", is_flag=True, help="Continue from DIR/checkpoint.npz.")
+@click.option("--overwrite", is_flag=True,
+              help="Replace the run already in --out (its result, summary, checkpoint, figures "
+                   "and VTK series are removed first; other files stay).")
 @click.option("--until", "until", type=float, default=None,
               help="Stop at this time since the relaxed state (s), with a checkpoint.")
 @click.option("--vtk/--no-vtk", default=True, show_default=True, help="Write the VTK series.")
@@ -82,14 +91,17 @@ def _print_summary(s: dict, out: Path) -> None:
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
 @click.pass_context
 @guarded(_resume_hint)
-def run_command(ctx, case: Path, out: Path | None, resume: bool, until: float | None, vtk: bool,
-                as_json: bool, cache_dir: Path | None, no_progress: bool) -> None:
+def run_command(ctx, case: Path, out: Path | None, resume: bool, overwrite: bool,
+                until: float | None, vtk: bool, as_json: bool, cache_dir: Path | None,
+                no_progress: bool) -> None:
     """Run CASE: build (or load the cached) relaxed slope, apply the triggers, simulate to a new
     equilibrium; write result.h5, summary.json, figures/ and vtk/ into --out.
 
     The run stops at equilibrium (run.stop, checked once every trigger has finished) or at
     run.duration_s; a checkpoint is written every 10 s of simulated time, and --resume after an
-    interruption gives the same result as an uninterrupted run.
+    interruption gives the same result as an uninterrupted run (Ctrl-C writes one at the end
+    of the current step). An --out that holds another run is refused unless --overwrite; two
+    runs cannot share an --out (the second stops at once).
     """
     from slidesim.case import load_case
     from slidesim.run import run_case
@@ -97,7 +109,8 @@ def run_command(ctx, case: Path, out: Path | None, resume: bool, until: float | 
     loaded = load_case(case)
     out = out or _default_out(case)
     result = run_case(loaded, out, resume=resume, until=until, vtk=vtk,
-                      progress=not no_progress and not as_json, cache_dir=cache_dir)
+                      progress=not no_progress and not as_json, cache_dir=cache_dir,
+                      overwrite=overwrite)
     if as_json:
         click.echo(json.dumps(result.summary, ensure_ascii=False))
     else:

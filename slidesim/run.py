@@ -8,11 +8,17 @@ output frame every ``output_interval_s``, write a checkpoint every ``checkpoint_
 At the end: ``result.h5`` (:mod:`slidesim.io.hdf5`), ``summary.json``, ``figures/``
 (:mod:`slidesim.io.run_figures`) and ``vtk/`` (:mod:`slidesim.io.vtk`).
 
-Checkpoints (``checkpoint.pkl``, written to a temporary name and moved into place) hold
-``sim.state_dict()``, the state of every load and contact modifier (their numeric attributes,
-or their own ``state_dict()``), the output buffers and the schedule's progress (next frame, time
-origin, wall time so far). ``--resume`` rebuilds the scene from the preparation cache, loads the
-checkpoint and continues: the final state equals that of an uninterrupted run.
+Checkpoints (``checkpoint.npz``, :mod:`slidesim.io.checkpoint`: arrays and JSON, never a
+pickle, with a checksum and the identity of the case and scene) hold ``sim.state_dict()``, the
+last step's statistics, the state of every load and contact modifier (their numeric
+attributes and random generators, or their own ``state_dict()``), the output buffers and the
+schedule's progress (next frame, time origin, wall time so far). ``--resume`` rebuilds the
+scene from the preparation cache, loads the checkpoint and continues: the final state equals
+that of an uninterrupted run. Ctrl-C finishes the step and writes a checkpoint first
+(:mod:`slidesim.interrupts`).
+
+The output folder is claimed before any work (:func:`slidesim.io.folders.claim_run_folder`):
+writable, locked against a second run, and holding no other run unless ``overwrite``.
 """
 
 from __future__ import annotations
@@ -20,10 +26,9 @@ from __future__ import annotations
 import copy
 import json
 import math
-import os
-import pickle
 import time
-from dataclasses import dataclass, field
+import warnings
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
@@ -31,12 +36,16 @@ import numpy as np
 
 from slidesim import __version__
 from slidesim.case import canonical_sha256
-from slidesim.errors import InputError, SolverDivergedError
+from slidesim.errors import InputError, RelaxationFailedError, SolverDivergedError
+from slidesim.io import checkpoint
+from slidesim.io.atomic import write_text
 
-CHECKPOINT_NAME = "checkpoint.pkl"
+CHECKPOINT_NAME = checkpoint.NAME
 RESULT_NAME = "result.h5"
 SUMMARY_NAME = "summary.json"
-CHECKPOINT_FORMAT = 1
+UNRELAXED_SUFFIX = "_unrelaxed"
+"""Appended to the status of a run from a preparation that missed its relaxation criterion
+(``run.preparation.relaxation.allow_unrelaxed: true``), e.g. ``equilibrium_unrelaxed``."""
 
 DESTABILISATION_SPEED_M_S = 0.01
 """Mean disk speed that ends the static phase (start of destabilisation), m/s."""
@@ -94,7 +103,14 @@ centre of mass travel along x).
 """
 
 SUMMARY_KEYS: tuple[tuple[str, str, str], ...] = (
-    ("status", "", "how the run ended: equilibrium, duration or until"),
+    ("status", "", "how the run ended: equilibrium, duration, until or diverged; with the "
+     "suffix _unrelaxed (e.g. equilibrium_unrelaxed) when the preparation missed its relaxation "
+     "criterion and the case allows it (run.preparation.relaxation.allow_unrelaxed)"),
+    ("error", "", "the solver's diagnosis when status is diverged, else null"),
+    ("outputs_error", "", "why a diverged run's figures or VTK series could not be made, else "
+     "null"),
+    ("preparation_relaxed", "", "whether the preparation reached its relaxation criterion; "
+     "null for a scene not prepared from a case"),
     ("n_disks", "1", "disks at the start of the run"),
     ("n_steps", "1", "time steps after the relaxed state"),
     ("sim_time_s", "s", "simulated time after the relaxed state"),
@@ -183,6 +199,12 @@ class RunScene:
     line_friction: dict[str, float] = field(default_factory=dict)
     preparation: dict[str, Any] = field(default_factory=dict)
     rebuild_id: str = ""
+    case_identity: str = ""
+
+    def identity(self) -> dict[str, str]:
+        """What a checkpoint of this scene must match to be resumed: the prepared scene
+        (``rebuild_id``) and the case's content (:func:`case_identity`)."""
+        return {"scene": self.rebuild_id, "case": self.case_identity}
 
     def water_level(self) -> float:
         """Height of the water table now, m (0 without one)."""
@@ -205,7 +227,8 @@ class RunResult:
 
 # ------------------------------------------------------------------------------------ buffers
 class Recorder:
-    """Per-step series and output frames, as Python lists (cheap appends, picklable)."""
+    """Per-step series and output frames, as Python lists (cheap appends; checkpointed by
+    :mod:`slidesim.io.checkpoint` as one array per list)."""
 
     STEP_KEYS = ("time", "water_level", "kinetic_energy", "max_velocity", "mean_velocity",
                  "sweeps", "residual", "converged", "max_overlap", "n_contacts", "n_bonds",
@@ -334,24 +357,32 @@ class Recorder:
 
 
 # ------------------------------------------------------------------------------------ loads state
-_SCALARS = (int, float, bool, np.generic)
+_STATE_TYPES = (np.ndarray, int, float, bool, np.generic, np.random.Generator)
+"""Attributes of a load, contact modifier or hook that a checkpoint keeps (numbers, arrays,
+random generators); the rest is rebuilt from the case."""
 
 
 def _object_state(obj) -> dict:
-    """Numeric state of a load / contact modifier (its own ``state_dict()`` when it has one)."""
+    """State of a load / contact modifier / hook (its own ``state_dict()`` when it has one)."""
     if hasattr(obj, "state_dict") and callable(obj.state_dict):
-        return {"__state_dict__": copy.deepcopy(obj.state_dict())}
+        return {"state_dict": copy.deepcopy(obj.state_dict())}
     attrs = getattr(obj, "__dict__", {})
-    return {k: copy.deepcopy(v) for k, v in attrs.items()
-            if isinstance(v, (np.ndarray,) + _SCALARS)}
+    return {"attributes": {k: copy.deepcopy(v) for k, v in attrs.items()
+                           if isinstance(v, _STATE_TYPES)}}
 
 
 def _restore_object_state(obj, state: dict) -> None:
-    if "__state_dict__" in state:
-        obj.load_state_dict(copy.deepcopy(state["__state_dict__"]))
+    if "state_dict" in state:
+        obj.load_state_dict(copy.deepcopy(state["state_dict"]))
         return
-    for k, v in state.items():
+    for k, v in state["attributes"].items():
         setattr(obj, k, copy.deepcopy(v))
+
+
+def _stateful_objects(scene: RunScene) -> list:
+    """Loads and contact modifiers, whose state a checkpoint keeps. Hooks (erosion) hold none
+    that the dynamics depend on: they act by the clock."""
+    return list(scene.sim.loads) + list(scene.sim.contact_modifiers)
 
 
 def _masks(scene: RunScene):
@@ -367,33 +398,83 @@ def _masks(scene: RunScene):
 # ------------------------------------------------------------------------------------ the loop
 def run_scene(scene: RunScene, out_dir: str | Path, resume: bool = False,
               until: float | None = None, vtk: bool = True, progress: bool = True,
-              figures: bool = True, extra_summary: dict | None = None) -> RunResult:
+              figures: bool = True, extra_summary: dict | None = None,
+              overwrite: bool = False) -> RunResult:
     """Run ``scene`` to its end criterion (see :data:`CRITERIA_DOC`), writing into ``out_dir``.
 
     ``until``: stop at this time since the relaxed state (s) with status "until" and a
-    checkpoint, so that ``resume=True`` continues. Raises :class:`SolverDivergedError` (after
-    writing the partial outputs) if the solver diverges.
+    checkpoint, so that ``resume=True`` continues. The folder is claimed first
+    (:func:`slidesim.io.folders.claim_run_folder`): a folder holding another run is refused
+    unless ``overwrite`` (which removes that run's files) or ``resume``. Raises
+    :class:`SolverDivergedError` (after writing the partial outputs and summary.json, status
+    "diverged") if the solver diverges, and ``KeyboardInterrupt`` on Ctrl-C after writing a
+    checkpoint at the end of the current step.
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    from slidesim.io.folders import claim_run_folder
+
+    with claim_run_folder(out_dir, resume=resume, overwrite=overwrite) as out:
+        saved = _read_checkpoint(scene, out) if resume else None
+        return _run_claimed(scene, out, saved, until, vtk, progress, figures,
+                            extra_summary or {})
+
+
+def _read_checkpoint(scene: RunScene, out: Path, state: dict | None = None) -> dict:
+    """The checkpoint in ``out`` (or its ``state`` read already), checked against ``scene``
+    (InputError otherwise)."""
+    path = out / CHECKPOINT_NAME
+    if state is None:
+        state = checkpoint.read(path, scene.identity())
+    sim = scene.sim
+    fix = "resume with the case that wrote it, or " + checkpoint.FRESH_START
+    try:
+        saved_sim, objects = state["sim"], state["objects"]
+        mine = sim.state_dict()
+        ok = set(saved_sim) == set(mine) and all(
+            np.asarray(saved_sim[k]).dtype == v.dtype for k, v in mine.items())
+        ok &= len(objects) == len(_stateful_objects(scene))
+        ok &= all(key in state for key in ("recorder", "t0", "wall_s", "next_frame",
+                                           "steps_done", "nonconverged_steps", "stats"))
+    except (KeyError, TypeError, AttributeError):
+        ok = False
+    if not ok:
+        raise InputError(f"checkpoint {path} does not fit this scene (other state arrays, loads "
+                         f"or triggers); {fix}")
+    return state
+
+
+def _checkpoint_state(scene: RunScene, recorder: "Recorder", t0: float, wall_s: float,
+                      next_frame: int, steps_done: int) -> dict:
+    sim = scene.sim
+    return {"sim": sim.state_dict(),
+            "objects": [_object_state(o) for o in _stateful_objects(scene)],
+            "recorder": recorder.state(), "t0": t0, "wall_s": wall_s,
+            "next_frame": next_frame, "steps_done": steps_done,
+            "nonconverged_steps": sim.nonconverged_steps,
+            "stats": None if sim.stats is None else asdict(sim.stats)}
+
+
+def _restore_checkpoint(scene: RunScene, state: dict) -> "Recorder":
+    from slidesim.simulation import StepStats
+
+    sim = scene.sim
+    sim.load_state_dict(state["sim"])
+    for obj, st in zip(_stateful_objects(scene), state["objects"]):
+        _restore_object_state(obj, st)
+    sim.nonconverged_steps = state["nonconverged_steps"]
+    sim.stats = None if state["stats"] is None else StepStats(**state["stats"])
+    return Recorder.from_state(state["recorder"])
+
+
+def _run_claimed(scene: RunScene, out: Path, saved: dict | None, until: float | None,
+                 vtk: bool, progress: bool, figures: bool, extra_summary: dict) -> RunResult:
+    from slidesim.interrupts import deferred_interrupt
+
     sim, settings = scene.sim, scene.settings
     ckpt_path = out / CHECKPOINT_NAME
-    if resume and ckpt_path.is_file():
-        with open(ckpt_path, "rb") as fh:
-            ckpt = pickle.load(fh)
-        if ckpt.get("format") != CHECKPOINT_FORMAT or ckpt.get("rebuild_id") != scene.rebuild_id:
-            raise InputError(f"{ckpt_path} belongs to another case or scene (or an older format); "
-                             "run without --resume, or into another --out directory")
-        sim.load_state_dict(ckpt["sim"])
-        for obj, st in zip(list(sim.loads) + list(sim.contact_modifiers), ckpt["objects"]):
-            _restore_object_state(obj, st)
-        recorder = Recorder.from_state(ckpt["recorder"])
-        t0, wall_before = ckpt["t0"], ckpt["wall_s"]
-        next_frame, steps_done = ckpt["next_frame"], ckpt["steps_done"]
-        sim.nonconverged_steps = ckpt["nonconverged_steps"]
-        sim.stats = ckpt["stats"]
-    elif resume:
-        raise InputError(f"--resume: no checkpoint {ckpt_path}; run without --resume to start")
+    if saved is not None:
+        recorder = _restore_checkpoint(scene, saved)
+        t0, wall_before = saved["t0"], saved["wall_s"]
+        next_frame, steps_done = saved["next_frame"], saved["steps_done"]
     else:
         recorder = Recorder(sim.disks.n, list(scene.lines))
         recorder.capture_static(sim)
@@ -406,18 +487,8 @@ def run_scene(scene: RunScene, out_dir: str | Path, resume: bool = False,
         return sim.t - t0
 
     def write_checkpoint(wall_now: float) -> None:
-        state = {"format": CHECKPOINT_FORMAT, "rebuild_id": scene.rebuild_id,
-                 "sim": sim.state_dict(),
-                 "objects": [_object_state(o) for o in list(sim.loads) + list(sim.contact_modifiers)],
-                 "recorder": recorder.state(), "t0": t0, "wall_s": wall_now,
-                 "next_frame": next_frame, "steps_done": steps_done,
-                 "nonconverged_steps": sim.nonconverged_steps, "stats": sim.stats}
-        tmp = ckpt_path.with_name(ckpt_path.name + ".tmp")
-        with open(tmp, "wb") as fh:
-            pickle.dump(state, fh, protocol=pickle.HIGHEST_PROTOCOL)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, ckpt_path)
+        checkpoint.write(ckpt_path, _checkpoint_state(scene, recorder, t0, wall_now, next_frame,
+                                                      steps_done), scene.identity())
 
     _install_removal_tracking(sim, recorder)
     dt = sim.dt
@@ -428,30 +499,34 @@ def run_scene(scene: RunScene, out_dir: str | Path, resume: bool = False,
     last_update, steps_at_update = wall_start, steps_done
     error: SolverDivergedError | None = None
     try:
-        while True:
-            status = _end_reason(scene, t_rel(), until, steps_done)
-            if status is not None:
-                break
-            for hook in scene.hooks:  # e.g. erosion: remove the disks inside its window
-                hook(sim)
-            stats = sim.step()
-            steps_done += 1
-            submerged, weakened = _masks(scene)
-            recorder.record_step(scene, stats, t_rel(), submerged, weakened)
-            if t_rel() >= next_frame * settings.output_interval_s - half:
-                recorder.record_frame(scene, t_rel(), submerged, weakened)
-                next_frame += 1
-            if settings.checkpoint_every and steps_done % settings.checkpoint_every == 0:
-                write_checkpoint(wall_before + time.perf_counter() - wall_start)
-            now = time.perf_counter()
-            if bar is not None and now - last_update > 0.5:
-                rate = (steps_done - steps_at_update) / (now - last_update)
-                bar.set_postfix_str(
-                    f"{rate:.0f} steps/s, KE {stats.kinetic_energy:.3g} J, sweeps {stats.sweeps}, "
-                    f"v_max {stats.max_velocity:.2g} m/s, h_w {recorder.steps['water_level'][-1]:.1f} m",
-                    refresh=False)
-                bar.update(t_rel() - bar.n)
-                last_update, steps_at_update = now, steps_done
+        with deferred_interrupt() as interrupted:
+            while True:
+                status = _end_reason(scene, t_rel(), until, steps_done)
+                if status is not None:
+                    break
+                for hook in scene.hooks:  # e.g. erosion: remove the disks inside its window
+                    hook(sim)
+                stats = sim.step()
+                steps_done += 1
+                submerged, weakened = _masks(scene)
+                recorder.record_step(scene, stats, t_rel(), submerged, weakened)
+                if t_rel() >= next_frame * settings.output_interval_s - half:
+                    recorder.record_frame(scene, t_rel(), submerged, weakened)
+                    next_frame += 1
+                if settings.checkpoint_every and steps_done % settings.checkpoint_every == 0:
+                    write_checkpoint(wall_before + time.perf_counter() - wall_start)
+                if interrupted():  # Ctrl-C: stop at this step boundary, resumable
+                    write_checkpoint(wall_before + time.perf_counter() - wall_start)
+                    raise KeyboardInterrupt
+                now = time.perf_counter()
+                if bar is not None and now - last_update > 0.5:
+                    rate = (steps_done - steps_at_update) / (now - last_update)
+                    bar.set_postfix_str(
+                        f"{rate:.0f} steps/s, KE {stats.kinetic_energy:.3g} J, sweeps "
+                        f"{stats.sweeps}, v_max {stats.max_velocity:.2g} m/s, h_w "
+                        f"{recorder.steps['water_level'][-1]:.1f} m", refresh=False)
+                    bar.update(t_rel() - bar.n)
+                    last_update, steps_at_update = now, steps_done
     except SolverDivergedError as exc:
         error, status = exc, "diverged"
     finally:
@@ -464,11 +539,36 @@ def run_scene(scene: RunScene, out_dir: str | Path, resume: bool = False,
     if recorder.frames["time"][-1] < t_rel() - half:
         submerged, weakened = _masks(scene)
         recorder.record_frame(scene, t_rel(), submerged, weakened)
-    result = _write_outputs(scene, recorder, out, status, wall, steps_done, vtk, figures,
-                            extra_summary or {})
-    if error is not None:
-        raise SolverDivergedError(f"{error} (partial outputs in {out})") from error
-    return result
+    if scene.preparation.get("relaxed") is False and status != "diverged":
+        status += UNRELAXED_SUFFIX
+    if error is None:
+        return _write_outputs(scene, recorder, out, status, wall, steps_done, vtk, figures,
+                              extra_summary)
+    _write_diverged_outputs(scene, recorder, out, wall, steps_done, vtk, figures,
+                            {**extra_summary, "error": str(error)})
+    raise SolverDivergedError(f"{error} (partial outputs and summary.json in {out})") from error
+
+
+def _write_diverged_outputs(scene: RunScene, recorder: "Recorder", out: Path, wall: float,
+                            steps_done: int, vtk: bool, figures: bool, extra: dict) -> None:
+    """The outputs of a diverged run, as far as they can be made: the figures and the VTK
+    series of a run gone to NaN may fail, its summary.json (status "diverged", the diagnosis
+    under "error") is written whatever happens, so the divergence is what the user sees."""
+    try:
+        _write_outputs(scene, recorder, out, "diverged", wall, steps_done, vtk, figures, extra)
+        return
+    except Exception as exc:  # noqa: BLE001 — secondary to the divergence, reported with it
+        outputs_error = f"{type(exc).__name__}: {exc}"
+    try:
+        _write_outputs(scene, recorder, out, "diverged", wall, steps_done, False, False,
+                       {**extra, "outputs_error": outputs_error})
+    except Exception as exc:  # noqa: BLE001
+        summary = _finite({"status": "diverged", "n_steps": steps_done, "wall_time_s": wall,
+                           "case": scene.case_path or None, "result_file": None,
+                           "figures": [], "vtk": None, **extra,
+                           "outputs_error": f"{outputs_error}; then {type(exc).__name__}: {exc}"})
+        write_text(out / SUMMARY_NAME, json.dumps(summary, indent=2, allow_nan=False,
+                                                   ensure_ascii=False))
 
 
 def _end_reason(scene: RunScene, t_rel: float, until: float | None, steps_done: int) -> str | None:
@@ -699,6 +799,9 @@ def build_summary(scene: RunScene, data: dict[str, np.ndarray], status: str, wal
     k = int(np.argmax(vmax)) if len(vmax) else 0
     return _finite({
         "status": status,
+        "error": None,
+        "outputs_error": None,
+        "preparation_relaxed": scene.preparation.get("relaxed"),
         "n_disks": int(len(data["disks/radius"])),
         "n_steps": int(steps_done),
         "sim_time_s": float(t[-1]) if len(t) else 0.0,
@@ -834,9 +937,8 @@ def _write_outputs(scene: RunScene, recorder: Recorder, out: Path, status: str, 
     if figures or vtk:
         attrs["summary_json"] = json.dumps(summary, allow_nan=False)
         write_result(result_path, data, attrs)
-    tmp = out / (SUMMARY_NAME + ".tmp")
-    tmp.write_text(json.dumps(summary, indent=2, allow_nan=False, ensure_ascii=False))
-    os.replace(tmp, out / SUMMARY_NAME)
+    write_text(out / SUMMARY_NAME, json.dumps(summary, indent=2, allow_nan=False,
+                                               ensure_ascii=False))
     return RunResult(out, result_path, summary, status, fig_paths, vtk_path)
 
 
@@ -951,9 +1053,18 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
     """Prepare (or load the cached) relaxed scene of ``case`` and install its triggers."""
     from slidesim.scene.prepare import prepare
 
+    from slidesim.scene.relax import RelaxationWarning
+
+    allow_unrelaxed = bool(case.run.preparation.relaxation.allow_unrelaxed)
     start = time.perf_counter()
-    prepared = prepare(case, cache_dir=cache_dir, progress=None if not progress else _prep_progress)
+    with warnings.catch_warnings():
+        if not allow_unrelaxed:  # not a warning but an error, raised below
+            warnings.simplefilter("ignore", RelaxationWarning)
+        prepared = prepare(case, cache_dir=cache_dir,
+                           progress=None if not progress else _prep_progress)
     prep_wall = time.perf_counter() - start
+    if not prepared.relaxation.reached and not allow_unrelaxed:
+        raise RelaxationFailedError(relaxation_failure(prepared.relaxation))
     sim = prepared.sim
     triggers = install_triggers(case, sim)
     water = triggers["water"]
@@ -994,13 +1105,37 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
         case_text=case.source_text,
         case_path=str(case.source_path or ""), le_critical_height_m=le, le_inputs=le_inputs,
         line_friction={n: d["mu_s"] for n, d in resolved_lines.items()},
-        preparation={"wall_time_s": prep_wall, "from_cache": bool(getattr(prepared, "from_cache", False)),
+        preparation={"wall_time_s": prep_wall, "relaxed": bool(prepared.relaxation.reached),
+                     "from_cache": bool(getattr(prepared, "from_cache", False)),
                      "cache_key": getattr(prepared, "cache_key", None),
                      "report": prepared.summary(),
                      "le_error": le_error},
         rebuild_id=f"{getattr(prepared, 'cache_key', '')}:{case_hash}",
+        case_identity=case_hash,
     )
     return scene
+
+
+def relaxation_failure(relaxation) -> str:
+    """What a preparation that did not relax missed, criterion by criterion, and the fixes (the
+    message of :class:`RelaxationFailedError`)."""
+    stage, report = (("settle", relaxation.settle) if not relaxation.settle.reached
+                     else ("equilibrate", relaxation.equilibrate))
+    crit = report.criterion
+    missed = []
+    if not report.max_velocity_m_s < crit.get("max_velocity", math.inf):
+        missed.append(f"max velocity {report.max_velocity_m_s:.3g} m/s ≥ its threshold "
+                      f"max_velocity_m_s = {crit['max_velocity']:g}")
+    if not report.kinetic_energy_ratio < crit.get("kinetic_energy_ratio", math.inf):
+        missed.append(f"kinetic energy ratio {report.kinetic_energy_ratio:.3g} ≥ its threshold "
+                      f"kinetic_energy_ratio = {crit['kinetic_energy_ratio']:g}")
+    if not missed:
+        missed.append(f"both below their thresholds only at the end, not over the "
+                      f"{crit.get('window', 0):g} s window")
+    return (f"the preparation's {stage} stage reached max_time_s = {crit.get('max_time', 0):g} s "
+            f"of run.preparation.relaxation before its criterion: " + "; ".join(missed)
+            + ". Raise run.preparation.relaxation.max_time_s or loosen the criterion, or set "
+            "run.preparation.relaxation.allow_unrelaxed: true to run from the unrelaxed scene")
 
 
 def _report_dict(report) -> Any:
@@ -1040,17 +1175,30 @@ def _prep_progress(stage: str, info: dict) -> None:  # pragma: no cover - printi
 
 
 def run_case(case, out_dir, resume: bool = False, until: float | None = None, vtk: bool = True,
-             progress: bool = True, cache_dir=None, checkpoint_every: int | None = None) -> RunResult:
+             progress: bool = True, cache_dir=None, checkpoint_every: int | None = None,
+             overwrite: bool = False) -> RunResult:
     """``slidesim run``: prepare (cached) → triggers → simulate to equilibrium → outputs.
 
-    ``case``: a :class:`~slidesim.case.Case` or a path to a case file. Raises
-    :class:`~slidesim.case.CaseError` / :class:`InputError` on bad input and
-    :class:`SolverDivergedError` when the solver diverges.
+    ``case``: a :class:`~slidesim.case.Case` or a path to a case file. Before any work the
+    output folder is claimed (writable, locked, no other run in it unless ``overwrite``) and,
+    with ``resume``, its checkpoint is checked against the case. Raises
+    :class:`~slidesim.case.CaseError` / :class:`InputError` on bad input,
+    :class:`RelaxationFailedError` when the preparation does not relax (unless the case allows
+    it) and :class:`SolverDivergedError` when the solver diverges.
     """
-    from slidesim.case import load_case
+    from slidesim.case import case_cache_key, load_case
+    from slidesim.io.folders import claim_run_folder
 
     if not hasattr(case, "triggers"):
         case = load_case(case)
-    scene = scene_from_case(case, cache_dir=cache_dir, progress=progress,
-                            checkpoint_every=checkpoint_every)
-    return run_scene(scene, out_dir, resume=resume, until=until, vtk=vtk, progress=progress)
+    with claim_run_folder(out_dir, resume=resume, overwrite=overwrite) as out:
+        identity = case_identity(case)
+        expected = {"scene": f"{case_cache_key(case, 'relaxed')}:{identity}", "case": identity}
+        # refuse a missing or foreign checkpoint before preparing
+        early = checkpoint.read(out / CHECKPOINT_NAME, expected) if resume else None
+        scene = scene_from_case(case, cache_dir=cache_dir, progress=progress,
+                                checkpoint_every=checkpoint_every)
+        saved = None
+        if resume:
+            saved = _read_checkpoint(scene, out, early if scene.identity() == expected else None)
+        return _run_claimed(scene, out, saved, until, vtk, progress, True, {})

@@ -10,21 +10,26 @@ step 0 at the relaxed state). Bonds: within each domain where the gap < δ_cre �
 domains (σ_a = 0); disk–line bonds where the line has σ_a > 0.
 
 Cache: one ``.npz`` file per scene, named ``<case_cache_key(case, "relaxed")>.npz`` in
-``cache_dir`` (default ``<case dir>/.slidesim-cache/``), written atomically (temporary file in
-the same folder, then ``os.replace``). It holds the deposited packing, ``sim.state_dict()`` of
-the prepared scene and the relaxation report. Reloading rebuilds the scene with
-:func:`build_simulation` from the cached packing and loads the state, so a reloaded scene steps
-bit-identically to the freshly prepared one. A file whose ``PREPARE_FORMAT`` differs from this
-code's, or that cannot be read, is ignored and rebuilt.
+``cache_dir`` (default ``<case dir>/.slidesim-cache/``), written atomically
+(:mod:`slidesim.io.atomic`) and read with ``allow_pickle=False``. It holds the deposited
+packing, ``sim.state_dict()`` of the prepared scene and the relaxation report. Reloading
+rebuilds the scene with :func:`build_simulation` from the cached packing and loads the state,
+so a reloaded scene steps bit-identically to the freshly prepared one. A file whose
+``PREPARE_FORMAT`` differs from this code's is ignored, and one that cannot be read (empty,
+truncated, garbage: the archive's CRC-32 of every member is checked on reading) is ignored with
+a warning; both are rebuilt. Before building, the cache folder is checked writable (an
+:class:`~slidesim.errors.InputError` names it otherwise, before any work) and the entry is
+locked (``<entry>.lock``): a second preparation of the same scene waits for the first and then
+loads its result.
 """
 
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 import time
 import warnings
+import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -33,6 +38,8 @@ import numpy as np
 
 from slidesim import __version__
 from slidesim.case import case_cache_key
+from slidesim.io.atomic import atomic_path
+from slidesim.io.folders import require_writable, waiting_lock
 from slidesim.scene.build import build_simulation
 from slidesim.scene.deposition import Packing, deposit
 from slidesim.scene.relax import (RelaxationCriterion, RelaxationNotReachedError,
@@ -163,7 +170,7 @@ def default_cache_dir(case) -> Path:
 # ------------------------------------------------------------------------------ cache file
 def save_scene(path: Path, case, packing: Packing, sim, report: SlopeRelaxation,
                key: str) -> None:
-    """Write the cache file atomically (temporary file in the same folder, then os.replace)."""
+    """Write the cache file atomically (:mod:`slidesim.io.atomic`)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     meta = {"format": PREPARE_FORMAT, "version": __version__, "cache_key": key,
@@ -174,15 +181,9 @@ def save_scene(path: Path, case, packing: Packing, sim, report: SlopeRelaxation,
               "meta": np.array(json.dumps(meta))}
     for name, value in sim.state_dict().items():
         arrays[f"state/{name}"] = value
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
+    with atomic_path(path) as tmp:
+        with open(tmp, "wb") as f:
             np.savez(f, **arrays)
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; a cache is shared like any output
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def load_scene(path: Path, case, key: str):
@@ -200,9 +201,12 @@ def load_scene(path: Path, case, key: str):
                               dict(meta["misses"]))
             state = {name[len("state/"):]: data[name] for name in data.files
                      if name.startswith("state/")}
-    except (OSError, ValueError, KeyError) as exc:
-        warnings.warn(f"ignoring unreadable scene cache {path}: {exc}", RuntimeWarning,
-                      stacklevel=3)
+    # a damaged archive fails in zipfile (bad CRC, truncated), zlib, numpy's parser (EOFError
+    # for an empty file) or json, each with its own exception
+    except (OSError, EOFError, ValueError, KeyError, TypeError, zipfile.BadZipFile,
+            zlib.error) as exc:
+        warnings.warn(f"ignoring unreadable scene cache {path} ({type(exc).__name__}: {exc}); "
+                      "rebuilding it", RuntimeWarning, stacklevel=3)
         return None
     try:
         report = SlopeRelaxation.from_dict(meta["relaxation"])
@@ -218,6 +222,42 @@ def load_scene(path: Path, case, key: str):
 
 
 # ------------------------------------------------------------------------------ prepare
+def _load_timed(path: Path | None, case, key: str, timings: dict):
+    if path is None:
+        return None
+    t = time.perf_counter()
+    loaded = load_scene(path, case, key)
+    if loaded is not None:
+        timings["load"] = time.perf_counter() - t
+    return loaded
+
+
+def _build(case, path: Path | None, key: str, notify: Progress, timings: dict,
+           raise_if_not_relaxed: bool, equilibrate: bool):
+    """Deposit, build, relax and bond the scene (and cache it at ``path``)."""
+    t = time.perf_counter()
+    notify("deposit", {})
+    packing = deposit_case(case)
+    timings["deposit"] = time.perf_counter() - t
+    notify("build", {"n_disks": packing.n})
+    t = time.perf_counter()
+    sim = build_simulation(case, packing)
+    timings["build"] = time.perf_counter() - t
+    t = time.perf_counter()
+    report = relax_slope(sim, RelaxationCriterion.from_case(case), progress=notify,
+                         raise_if_not_reached=raise_if_not_relaxed,
+                         dt=relaxation_dt(case), equilibrate=equilibrate,
+                         **_method_options(case))
+    finish_preparation(sim)
+    timings["relax"] = time.perf_counter() - t
+    if path is not None:
+        t = time.perf_counter()
+        save_scene(path, case, packing, sim, report, key)
+        timings["save"] = time.perf_counter() - t
+        notify("cache", {"path": str(path), "hit": False})
+    return sim, packing, report
+
+
 def prepare(case, cache_dir: str | Path | None = None, progress: Progress | None = None,
             out_dir: str | Path | None = None, use_cache: bool = True,
             raise_if_not_relaxed: bool = False, equilibrate: bool = True) -> PreparedScene:
@@ -244,12 +284,21 @@ def prepare(case, cache_dir: str | Path | None = None, progress: Progress | None
         path = Path(cache_dir) if cache_dir is not None else default_cache_dir(case)
         path = path / (f"{key}.npz" if equilibrate else f"{key}-unequilibrated.npz")
     timings: dict[str, float] = {}
-    loaded = None
-    if path is not None:
-        t = time.perf_counter()
-        loaded = load_scene(path, case, key)
-        if loaded is not None:
-            timings["load"] = time.perf_counter() - t
+    loaded = _load_timed(path, case, key, timings)
+    if loaded is None and path is not None:
+        # about to build: the cache must take the result, and one builder at a time
+        require_writable(path.parent, "the scene cache folder",
+                         "choose a writable one with --cache-dir (or run `slidesim prepare` "
+                         "with --no-cache), or fix its permissions")
+        with waiting_lock(path.with_name(path.name + ".lock"),
+                          lambda: notify("cache", {"path": str(path), "hit": False,
+                                                   "waiting": True})):
+            loaded = _load_timed(path, case, key, timings)  # built meanwhile by the holder?
+            if loaded is None:
+                built = _build(case, path, key, notify, timings, raise_if_not_relaxed,
+                               equilibrate)
+    elif loaded is None:
+        built = _build(case, None, key, notify, timings, raise_if_not_relaxed, equilibrate)
     if loaded is not None:
         sim, packing, report = loaded
         notify("cache", {"path": str(path), "hit": True})
@@ -260,26 +309,7 @@ def prepare(case, cache_dir: str | Path | None = None, progress: Progress | None
             warnings.warn(message, RelaxationWarning, stacklevel=2)
         from_cache = True
     else:
-        t = time.perf_counter()
-        notify("deposit", {})
-        packing = deposit_case(case)
-        timings["deposit"] = time.perf_counter() - t
-        notify("build", {"n_disks": packing.n})
-        t = time.perf_counter()
-        sim = build_simulation(case, packing)
-        timings["build"] = time.perf_counter() - t
-        t = time.perf_counter()
-        report = relax_slope(sim, RelaxationCriterion.from_case(case), progress=notify,
-                             raise_if_not_reached=raise_if_not_relaxed,
-                             dt=relaxation_dt(case), equilibrate=equilibrate,
-                             **_method_options(case))
-        finish_preparation(sim)
-        timings["relax"] = time.perf_counter() - t
-        if path is not None:
-            t = time.perf_counter()
-            save_scene(path, case, packing, sim, report, key)
-            timings["save"] = time.perf_counter() - t
-            notify("cache", {"path": str(path), "hit": False})
+        sim, packing, report = built
         from_cache = False
     scene = PreparedScene(sim, packing, report, key, path, from_cache, timings,
                           bond_counts(sim))
