@@ -88,3 +88,28 @@ def test_docs_outputs_is_generated_from_the_registry():
     assert doc == registry_markdown(), (
         "docs/outputs.md is out of date: regenerate with "
         "`python -m slidesim.io.hdf5 > docs/outputs.md`")
+
+
+@pytest.mark.parametrize("n", [10, 5000], ids=["contiguous", "compressed"])
+def test_a_changed_byte_is_refused_naming_the_dataset(tmp_path, n):
+    """Checksums: a small dataset is stored as it is (a flipped byte changes a value: its
+    sha256 no longer matches), a large one gzip-compressed (a flipped byte breaks the chunk:
+    HDF5's filter refuses it); both raise CorruptResultError, an InputError (exit 2)."""
+    from slidesim.errors import InputError
+    from slidesim.io.hdf5 import CorruptResultError, write_result
+
+    path = write_result(tmp_path / "r.h5", {"series/time": np.linspace(0.0, 1.0, n),
+                                            "series/sweeps": np.arange(n, dtype=np.int32)}, {})
+    assert read_result(path)["series/time"][-1] == 1.0
+    with h5py.File(path, "r") as f:
+        ds = f["series/time"]
+        offset = ds.id.get_offset()
+        if offset is None:
+            offset = ds.id.get_chunk_info(0).byte_offset
+    data = bytearray(path.read_bytes())
+    data[offset + 20] ^= 0xFF
+    path.write_bytes(bytes(data))
+    with pytest.raises(CorruptResultError, match="dataset series/time (is corrupted|cannot be "
+                       "read)") as info:
+        read_result(path)
+    assert isinstance(info.value, InputError)

@@ -155,3 +155,82 @@ def test_medium_slab_comes_to_rest_with_its_sweep_floor():
     assert rel.cemented_at_mu_s == {}
     assert rel.mobilisation["equilibrate"]["SR"] > 0.98
     assert rel.equilibrate.max_velocity_m_s < 1e-3
+
+
+# ------------------------------------------------------------------ issue 18: hostile inputs
+@pytest.mark.parametrize("how", ["empty", "truncated", "garbage", "flipped"])
+def test_a_damaged_cache_entry_is_rebuilt(prepared, tmp_path, how):
+    """Defect 9: a truncated cache gave a BadZipFile traceback, an empty one EOFError
+    (click's "Aborted!"), although the docs said a bad entry is rebuilt."""
+    case, scene, _, base = prepared
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    entry = cache / scene.cache_path.name
+    data = scene.cache_path.read_bytes()
+    middle = len(data) // 2
+    entry.write_bytes({"empty": b"", "truncated": data[:middle], "garbage": b"\x01\x02" * 500,
+                       "flipped": data[:middle] + bytes([data[middle] ^ 0xFF])
+                       + data[middle + 1:]}[how])
+    with pytest.warns(RuntimeWarning, match="unreadable scene cache .* rebuilding"):
+        rebuilt = prepare(case, cache_dir=cache)
+    assert not rebuilt.from_cache
+    assert prepare(case, cache_dir=cache).from_cache  # and the rebuilt entry is good
+    # the same scene as the first preparation's (read from its cache: `prepared`'s own sim
+    # has been stepped by an earlier test)
+    np.testing.assert_array_equal(rebuilt.sim.disks.x, prepare(case).sim.disks.x)
+
+
+def test_an_unwritable_cache_is_refused_before_the_deposit(tmp_path):
+    """Defect 7: the preparation ran to its end, then failed to write the cache."""
+    from slidesim.errors import InputError
+
+    case = tiny_case(tmp_path)
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    stages = []
+    with pytest.raises(InputError, match="scene cache folder .* cannot be written"):
+        prepare(case, cache_dir=blocker / "cache", progress=lambda s, i: stages.append(s))
+    assert "deposit" not in stages
+
+
+def test_a_busy_cache_entry_is_waited_for(prepared, tmp_path):
+    """One builder per cache entry: a second preparation waits on the entry's lock, then
+    loads what the first wrote instead of building it again."""
+    import threading
+
+    from filelock import FileLock
+
+    case, scene, _, base = prepared
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    entry = cache / scene.cache_path.name
+    lock = FileLock(entry.with_name(entry.name + ".lock"))
+    lock.acquire()
+    waited = threading.Event()
+    result = {}
+
+    def second():
+        result["scene"] = prepare(case, cache_dir=cache, progress=lambda s, i: waited.set()
+                                  if i.get("waiting") else None)
+
+    worker = threading.Thread(target=second)
+    worker.start()
+    assert waited.wait(timeout=60)
+    entry.write_bytes(scene.cache_path.read_bytes())  # the first builder finishes
+    lock.release()
+    worker.join(timeout=120)
+    assert result["scene"].from_cache
+
+
+def test_cli_not_relaxed_exits_3_naming_the_criterion(tmp_path):
+    """Defect 15: `prepare` exited 1 for a slope that did not relax, as for a divergence."""
+    data = json.loads(json.dumps(TINY))
+    data["run"]["preparation"]["relaxation"]["max_time_s"] = 0.05
+    path = tmp_path / "short.yaml"
+    path.write_text(yaml.safe_dump(data))
+    result = CliRunner().invoke(prepare_command, [str(path), "--json", "--out",
+                                                  str(tmp_path / "out")])
+    assert result.exit_code == 3, result.output
+    summary = json.loads(result.output)
+    assert summary["ok"] is False and "max_time_s = 0.05" in summary["error"]
+    assert (tmp_path / "out" / "preparation.json").is_file()  # the numbers stay inspectable
