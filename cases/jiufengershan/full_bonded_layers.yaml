@@ -77,8 +77,11 @@ run:
     deposition: {seed: 1}
     # method creep: the cemented slab creeps onto BF (SR at its friction limit), then SR's and
     # BF's cohesion form at rest (docs/preparation.md; measured on quick.yaml)
+    # allow_unrelaxed: this slab does not come to rest (measured: it fails during the 60 s
+    # equilibrate stage, docs/preparation.md "Status of the full case"); that is the finding
+    # this case exists to show, so `run` goes on from it (status *_unrelaxed) instead of exit 3
     relaxation: {max_velocity_m_s: 0.01, kinetic_energy_ratio: 1.0e-4, max_time_s: 60.0,
-                 method: creep, cement_lines_at_rest: [BF]}
+                 method: creep, cement_lines_at_rest: [BF], allow_unrelaxed: true}
   duration_s: 300.0            # upper bound; the table reaches 40 m at 100 s
   stop: {kinetic_energy_j: 1.0e4, max_velocity_m_s: 0.05}
   output_interval_s: 1.0
