@@ -12,6 +12,7 @@ owns in them.
   their names (``result.h5``, ``summary.json``, the checkpoint, ``figures/*.png`` of the run,
   ``vtk/`` series), and their removal for ``--overwrite``; nothing else in the folder is
   touched.
+- :func:`claim_run_folder`: all of the above for ``slidesim run``'s ``--out``.
 """
 
 from __future__ import annotations
