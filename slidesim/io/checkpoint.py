@@ -142,8 +142,8 @@ def decode(tree: Any, arrays: dict[str, np.ndarray]) -> Any:
         return tree
     if not isinstance(tree, dict) or not tree:
         raise ValueError(f"unexpected {type(tree).__name__} in the state tree")
-    tag = next(iter(tree))
-    value = tree[tag]
+    tag = next((key for key in tree if key.startswith("__")), None)
+    value = tree.get(tag)
     if tag == "__float__":
         return float.fromhex(value)
     if tag == "__array__":
