@@ -154,13 +154,13 @@ def parse_spec(data, source: str = "spec") -> SweepSpec:
 
 
 def load_spec(path) -> SweepSpec:
-    """Read and validate a YAML sweep spec (``yaml.safe_load``)."""
-    import yaml
+    """Read and validate a YAML sweep spec (:func:`slidesim.yaml_input.load_yaml`)."""
+    from slidesim.yaml_input import YamlInputError, load_yaml
 
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
+        data = load_yaml(path.read_bytes().decode("utf-8-sig"))
+    except (OSError, UnicodeDecodeError, YamlInputError) as exc:
         raise SpecError(f"{path}: {exc}") from None
     return parse_spec(data, str(path))
 
@@ -326,6 +326,14 @@ def run_sweep(spec: SweepSpec, out, scheduler: str | None = None, n_workers: int
 
     label = "none (nothing to compute)" if not todo else (scheduler or "LocalCluster")
     if todo:
+        try:
+            import dask  # noqa: F401 — the optional extra `dask`
+            import distributed  # noqa: F401
+        except ImportError:
+            from slidesim.errors import InputError
+
+            raise InputError("sweeps run on Dask, which is not installed: pip install "
+                             "'slidesim[dask]'") from None
         if scheduler == "synchronous":
             import dask
 

@@ -20,16 +20,18 @@ import difflib
 import hashlib
 import json
 import math
+import re
 import types
 import typing
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, Strict, ValidationError
+from pydantic.types import AllowInfNan
 
 from slidesim import __version__
+from slidesim.yaml_input import YamlInputError, load_yaml
 
 GRAVITY_M_S2 = 9.81
 """Gravity used by the Δt criterion (m/s²)."""
@@ -41,11 +43,19 @@ CACHE_FORMAT = 1
 """Bumped when the content hashed by :func:`case_cache_key` changes meaning."""
 
 LineRole = Literal["rupture_surface", "buttress", "separation_surface", "wall"]
-Point = tuple[float, float]
+
+Number = Annotated[float, Strict(), AllowInfNan(False)]
+"""A finite real number: an integer or a decimal in the file; not true/false, not a quoted
+string, not .inf or .nan."""
+Integer = Annotated[int, Strict()]
+"""An integer written as one (not 1.0, not true)."""
+Flag = Annotated[bool, Strict()]
+"""true or false (not 1, "yes" or "on")."""
+Point = tuple[Number, Number]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 # --------------------------------------------------------------------------------------------
@@ -83,8 +93,26 @@ class SectionSpec(_Strict):
 
     file: str | None = Field(
         default=None,
-        description="GeoJSON or WKT file with the domains and lines, relative to the case "
-        "file; coordinates in projected metres (x along the slide direction, y up).",
+        description="Section file relative to the case file: GeoJSON (.geojson, .json), WKT "
+        "(.wkt), GeoPackage (.gpkg, extra `gis`) or DXF (.dxf, extra `cad`); coordinates in "
+        "projected metres (x along the slide direction, y up). docs/sections.md: from QGIS.",
+    )
+    lines_file: str | None = Field(
+        default=None,
+        description="A second file holding the lines, when `file` holds only the domains.",
+    )
+    domains_layer: str | None = Field(
+        default=None, description="GeoPackage: the layer of the domain polygons (default: "
+        "every layer's polygons).",
+    )
+    lines_layer: str | None = Field(
+        default=None, description="GeoPackage: the layer of the lines (default: every "
+        "layer's lines).",
+    )
+    fields: dict[Literal["name", "material", "role", "kind"], str] | None = Field(
+        default=None,
+        description="Attribute names of the file's features when not name, material, role "
+        "(e.g. {name: layer_id, material: unit}).",
     )
     domains: list[DomainSpec] | None = Field(
         default=None, description="Inline domains (instead of `file`)."
@@ -102,14 +130,14 @@ class SectionSpec(_Strict):
 class GrainsSpec(_Strict):
     """Grain (disk) size distribution of a material (SPEC §1)."""
 
-    d_min_m: float = Field(gt=0, description="Smallest disk diameter (m).")
-    d_max_m: float = Field(gt=0, description="Largest disk diameter (m).")
+    d_min_m: Number = Field(gt=0, description="Smallest disk diameter (m).")
+    d_max_m: Number = Field(gt=0, description="Largest disk diameter (m).")
     law: Literal["uniform_volume", "uniform_number", "sieve"] = Field(
         default="uniform_volume",
         description="uniform_volume: cumulative area fraction linear in d (P(d) ∝ d⁻² by "
         "number, thesis); uniform_number: d uniform by number; sieve: the `sieve` table.",
     )
-    sieve: list[tuple[float, float]] | None = Field(
+    sieve: list[tuple[Number, Number]] | None = Field(
         default=None,
         description="Sieve curve [[d (m), cumulative area fraction passing (0..1)], ...], d "
         "increasing from d_min_m (fraction 0) to d_max_m (fraction 1); only with law: sieve.",
@@ -119,18 +147,18 @@ class GrainsSpec(_Strict):
 class BondSpec(_Strict):
     """Cemented bond creation and breaking (SPEC §3, fig. 2.17)."""
 
-    delta_cre: float = Field(
+    delta_cre: Number = Field(
         default=0.02,
         gt=0,
         description="A bond is created where the gap is below delta_cre·ℓ, ℓ the mean "
         "diameter of the pair (dimensionless).",
     )
-    eps_n: float = Field(
+    eps_n: Number = Field(
         default=0.02,
         gt=0,
         description="Normal semi-axis of the breaking ellipse, as a fraction of ℓ (dimensionless).",
     )
-    eps_t: float = Field(
+    eps_t: Number = Field(
         default=0.02,
         gt=0,
         description="Tangential semi-axis of the breaking ellipse, as a fraction of ℓ "
@@ -141,13 +169,13 @@ class BondSpec(_Strict):
 class MaterialSpec(_Strict):
     """A granular material: density, grain sizes, contact parameters (SPEC §1, §3)."""
 
-    density_kg_m3: float = Field(default=2600.0, gt=0, description="Grain density ρ (kg/m³).")
+    density_kg_m3: Number = Field(default=2600.0, gt=0, description="Grain density ρ (kg/m³).")
     grains: GrainsSpec = Field(description="Grain size distribution.")
-    mu_s: float = Field(ge=0, description="Sliding friction coefficient μ_s (dimensionless, ≥ 0).")
-    mu_r: float = Field(
+    mu_s: Number = Field(ge=0, description="Sliding friction coefficient μ_s (dimensionless, ≥ 0).")
+    mu_r: Number = Field(
         default=0.0, ge=0, description="Rolling friction coefficient μ_r (dimensionless, ≥ 0)."
     )
-    sigma_a_n_m: float = Field(
+    sigma_a_n_m: Number = Field(
         default=0.0,
         ge=0,
         description="Bond strength σ_a per unit length (N/m); f_a = σ_a·ℓ; 0 for a "
@@ -165,13 +193,13 @@ class InteractionSpec(_Strict):
         description="The pair [a, b]: names of domains or lines (a line with a domain, two "
         "domains, or a domain with itself).",
     )
-    mu_s: float | None = Field(
+    mu_s: Number | None = Field(
         default=None, ge=0, description="Sliding friction μ_s (dimensionless); null: default."
     )
-    mu_r: float | None = Field(
+    mu_r: Number | None = Field(
         default=None, ge=0, description="Rolling friction μ_r (dimensionless); null: default."
     )
-    sigma_a_n_m: float | None = Field(
+    sigma_a_n_m: Number | None = Field(
         default=None, ge=0, description="Bond strength σ_a (N/m); null: default."
     )
 
@@ -179,17 +207,17 @@ class InteractionSpec(_Strict):
 class ResidualSpec(_Strict):
     """A line's strength once a disk's bond with it has broken (cohesion breaking)."""
 
-    mu_s: float | None = Field(
+    mu_s: Number | None = Field(
         default=None,
         ge=0,
         description="Residual sliding friction (dimensionless); null: the line's mu_s.",
     )
-    mu_r: float | None = Field(
+    mu_r: Number | None = Field(
         default=None,
         ge=0,
         description="Residual rolling friction (dimensionless); null: the line's mu_r.",
     )
-    sigma_a_n_m: float = Field(
+    sigma_a_n_m: Number = Field(
         default=0.0, ge=0, description="Residual bond strength (N/m); 0: purely frictional."
     )
 
@@ -197,16 +225,16 @@ class ResidualSpec(_Strict):
 class SlipWeakeningSpec(_Strict):
     """Slip weakening of a line (SPEC §3, thesis 5.3.3, fig. 5.8)."""
 
-    mu_0: float | None = Field(
+    mu_0: Number | None = Field(
         default=None,
         ge=0,
         description="Friction while the disk's displacement since the trigger began is below "
         "d_c_m (dimensionless); null: the line's mu_s.",
     )
-    mu_c: float = Field(
+    mu_c: Number = Field(
         default=0.0, ge=0, description="Friction once the displacement exceeds d_c_m (dimensionless)."
     )
-    d_c_m: float = Field(default=5.0, gt=0, description="Critical slip distance D_c (m).")
+    d_c_m: Number = Field(default=5.0, gt=0, description="Critical slip distance D_c (m).")
 
 
 class LineSpec(_Strict):
@@ -215,15 +243,15 @@ class LineSpec(_Strict):
     role: LineRole | None = Field(
         default=None, description="Role; null: the role given in the section (must agree)."
     )
-    mu_s: float = Field(
+    mu_s: Number = Field(
         default=0.0,
         ge=0,
         description="Sliding friction μ_s = tan φ* of the line (dimensionless), intact (peak).",
     )
-    mu_r: float = Field(
+    mu_r: Number = Field(
         default=0.0, ge=0, description="Rolling friction μ_r of the line (dimensionless)."
     )
-    sigma_a_n_m: float = Field(
+    sigma_a_n_m: Number = Field(
         default=0.0,
         ge=0,
         description="Bond strength σ_a of the disk–line contacts (N/m), intact (peak); "
@@ -255,7 +283,7 @@ class WaterTableSpec(_Strict):
         description="Reference line the table is measured from; null: the line with role "
         "rupture_surface.",
     )
-    dip_deg: float | None = Field(
+    dip_deg: Number | None = Field(
         default=None,
         ge=-90,
         le=90,
@@ -269,30 +297,30 @@ class WaterTableSpec(_Strict):
         description="Trace of the table at height 0, [[x, y], ...] in m; the height raises it "
         "vertically. Instead of dip_deg.",
     )
-    rise_rate_m_s: float | None = Field(
+    rise_rate_m_s: Number | None = Field(
         default=None, gt=0, description="Constant rise rate of the table (m/s), from height 0."
     )
-    schedule: list[tuple[float, float]] | None = Field(
+    schedule: list[tuple[Number, Number]] | None = Field(
         default=None,
         description="Height history [[t (s), h (m)], ...], t from the trigger start, "
         "increasing; linear in between. Instead of rise_rate_m_s.",
     )
-    final_height_m: float | None = Field(
+    final_height_m: Number | None = Field(
         default=None,
         ge=0,
         description="Height where the rise stops (m); required with rise_rate_m_s; null with "
         "a schedule: its last height.",
     )
-    start_s: float = Field(
+    start_s: Number = Field(
         default=0.0, ge=0, description="Delay after the relaxed state before the rise starts (s)."
     )
-    d_c_m: float = Field(
+    d_c_m: Number = Field(
         default=5.0,
         gt=0,
         description="Displacement after which a disk's buoyancy is switched off (m): "
         "dynamic, dilatant flow is treated as dry.",
     )
-    gamma_w_n_m3: float = Field(
+    gamma_w_n_m3: Number = Field(
         default=9810.0, gt=0, description="Unit weight of water γ_w (N/m³)."
     )
 
@@ -304,8 +332,8 @@ class SeismicSpec(_Strict):
         description="CSV file (relative to the case file) with columns t (s), a_x (m/s²), "
         "a_y (m/s²)."
     )
-    scale: float = Field(default=1.0, description="Factor applied to the accelerations (dimensionless).")
-    start_s: float = Field(
+    scale: Number = Field(default=1.0, description="Factor applied to the accelerations (dimensionless).")
+    start_s: Number = Field(
         default=0.0, ge=0, description="Delay after the relaxed state before t = 0 of the record (s)."
     )
 
@@ -314,9 +342,9 @@ class ErosionSpec(_Strict):
     """Erosion: disks inside a window moving along a line are removed."""
 
     line: str = Field(description="Name of the line the window moves along.")
-    window_m: float = Field(gt=0, description="Length of the window along the line (m).")
-    speed_m_s: float = Field(gt=0, description="Speed of the window along the line (m/s).")
-    start_m: float = Field(
+    window_m: Number = Field(gt=0, description="Length of the window along the line (m).")
+    speed_m_s: Number = Field(gt=0, description="Speed of the window along the line (m/s).")
+    start_m: Number = Field(
         default=0.0, ge=0, description="Start of the window, arc length from the line's first point (m)."
     )
 
@@ -337,29 +365,29 @@ class TriggersSpec(_Strict):
 class SolverSpec(_Strict):
     """Moreau–Jean time stepping and the nonlinear Gauss–Seidel solver (SPEC §2)."""
 
-    dt_s: float = Field(
+    dt_s: Number = Field(
         default=5e-4,
         gt=0,
         description="Time step Δt (s); must satisfy dt ≤ 0.05·sqrt(r_min/g) for the smallest "
         "radius r_min.",
     )
-    theta: float = Field(
+    theta: Number = Field(
         default=0.5,
         ge=0.5,
         le=1.0,
         description="θ of the θ-method, in [0.5, 1] (dimensionless; 0.5 in the thesis).",
     )
-    tolerance: float = Field(
+    tolerance: Number = Field(
         default=1e-3,
         gt=0,
         lt=1,
         description="Convergence threshold ε of the chosen measure (dimensionless; thesis "
         "5e-4 biaxial, 5e-3 simple shear; in m/s with convergence max_velocity_change).",
     )
-    max_sweeps: int = Field(
+    max_sweeps: Integer = Field(
         default=200, ge=1, description="Maximum Gauss–Seidel sweeps per step (count)."
     )
-    min_sweeps: int = Field(
+    min_sweeps: Integer = Field(
         default=2,
         ge=1,
         description="Minimum Gauss–Seidel sweeps per step (count, at most max_sweeps). In a "
@@ -394,7 +422,7 @@ class SolverSpec(_Strict):
 class DepositionSpec(_Strict):
     """Geometric deposition of the domains (SPEC §4)."""
 
-    seed: int | None = Field(
+    seed: Integer | None = Field(
         default=None, description="Random seed of the size draws (integer); null: run.seed."
     )
 
@@ -402,27 +430,27 @@ class DepositionSpec(_Strict):
 class RelaxationSpec(_Strict):
     """Relaxation under gravity to static equilibrium (SPEC §4)."""
 
-    max_velocity_m_s: float = Field(
+    max_velocity_m_s: Number = Field(
         default=0.01, gt=0, description="Relaxed when every disk is slower than this (m/s)..."
     )
-    kinetic_energy_ratio: float = Field(
+    kinetic_energy_ratio: Number = Field(
         default=1e-4,
         gt=0,
         description="... and the kinetic energy is below this fraction of its peak during the "
         "relaxation (dimensionless).",
     )
-    max_time_s: float = Field(
+    max_time_s: Number = Field(
         default=60.0,
         gt=0,
         description="Give up after this simulated time (s); reported as not relaxed.",
     )
-    allow_unrelaxed: bool = Field(
+    allow_unrelaxed: Flag = Field(
         default=False,
         description="false: a preparation that misses the criterion within max_time_s stops "
         "`run` (exit code 3, the criterion named). true: the run goes on from the unrelaxed "
         "scene and summary.json's status says so.",
     )
-    dt_s: float | None = Field(
+    dt_s: Number | None = Field(
         default=None,
         gt=0,
         description="Time step of the relaxation (s); default: the solver's dt_s. The same "
@@ -458,10 +486,10 @@ class PreparationSpec(_Strict):
 class StopSpec(_Strict):
     """Stop once the mass is at rest again; checked only after every trigger has finished."""
 
-    kinetic_energy_j: float | None = Field(
+    kinetic_energy_j: Number | None = Field(
         default=None, gt=0, description="Stop when the total kinetic energy is below this (J)."
     )
-    max_velocity_m_s: float | None = Field(
+    max_velocity_m_s: Number | None = Field(
         default=None, gt=0, description="Stop when every disk is slower than this (m/s)."
     )
 
@@ -472,16 +500,22 @@ class RunSpec(_Strict):
     preparation: PreparationSpec = Field(
         default_factory=PreparationSpec, description="Deposition and relaxation."
     )
-    duration_s: float | None = Field(
+    duration_s: Number | None = Field(
         default=None,
         gt=0,
         description="Simulated time after the relaxed state (s); with `stop`, an upper bound.",
     )
     stop: StopSpec | None = Field(default=None, description="Stop criterion.")
-    output_interval_s: float = Field(
+    output_interval_s: Number = Field(
         default=1.0, gt=0, description="Simulated time between output frames (s)."
     )
-    seed: int = Field(default=0, description="Random seed of the run (integer).")
+    seed: Integer = Field(default=0, description="Random seed of the run (integer).")
+    max_disks: Integer = Field(
+        default=200_000,
+        ge=1,
+        description="Refuse a section expected to hold more disks than this (the estimate "
+        "`slidesim check` prints); raise it for an intended large run.",
+    )
 
 
 class Case(_Strict):
@@ -513,6 +547,18 @@ class Case(_Strict):
     _cross_section: Any = PrivateAttr(default=None)
     _domain_materials: dict[str, str] = PrivateAttr(default_factory=dict)
     _line_roles: dict[str, str] = PrivateAttr(default_factory=dict)
+    _size: Any = PrivateAttr(default=None)
+    _section_notes: list[str] = PrivateAttr(default_factory=list)
+
+    @property
+    def section_notes(self) -> list[str]:
+        """What reading the section file changed (Z dropped, parts joined, units converted)."""
+        return list(self._section_notes)
+
+    @property
+    def size_estimate(self) -> Any:
+        """The :class:`~slidesim.scene.size_estimate.SizeEstimate` made when validated."""
+        return self._size
 
     @property
     def source_text(self) -> str:
@@ -608,6 +654,8 @@ class Case(_Strict):
         d["section"] = {k: v for k, v in d["section"].items() if v is not None}
         if self.section.file is not None:
             d["section"]["file"] = str(self.path_of(self.section.file))
+            if self.section.lines_file is not None:
+                d["section"]["lines_file"] = str(self.path_of(self.section.lines_file))
         d["lines"] = self.resolved_lines()
         wt = self.triggers.water_table
         if wt is not None:
@@ -707,6 +755,22 @@ _FIX_HINTS = {
 }
 
 
+_UNIT_SUFFIXES = (("_kg_m3", "kg/m³"), ("_n_m3", "N/m³"), ("_n_m", "N/m"), ("_m_s2", "m/s²"),
+                  ("_m_s", "m/s"), ("_deg", "degrees"), ("_s", "seconds"), ("_m", "metres"),
+                  ("_j", "J"))
+"""Key suffix → unit, longest first (a key ends in its unit: dt_s, d_c_m, sigma_a_n_m)."""
+
+_DIMENSIONLESS = frozenset({"mu_s", "mu_r", "mu_0", "mu_c", "eps_n", "eps_t", "delta_cre", "theta",
+                            "kinetic_energy_ratio", "tolerance", "scale"})
+
+
+def _unit_of(key: str) -> str:
+    """The unit a key's suffix names ("" for a dimensionless or unitless key such as mu_s)."""
+    if key in _DIMENSIONLESS:
+        return ""
+    return next((unit for suffix, unit in _UNIT_SUFFIXES if key.endswith(suffix)), "")
+
+
 def _fmt_path(loc: tuple[Any, ...]) -> str:
     out = ""
     for part in loc:
@@ -786,14 +850,41 @@ def _problem_from_pydantic(err: dict[str, Any]) -> Problem:
             return Problem(path, f"θ must be in [0.5, 1], got {got}", _FIX_HINTS["theta"])
         hint = _FIX_HINTS.get(key, f"use a value {bound} {limit}")
         return Problem(path, f"must be {bound} {limit}, got {got}", hint)
-    if kind in ("float_parsing", "float_type", "int_parsing", "int_type"):
-        unit = ""
-        for suffix, name in (("_deg", "degrees"), ("_m", "metres"), ("_s", "seconds"),
-                             ("_m_s", "m/s"), ("_n_m", "N/m"), ("_n_m3", "N/m³"), ("_kg_m3", "kg/m³")):
-            if key.endswith(suffix):
-                unit = name
-        fix = "write a plain number" + (f" in {unit} (SI; no unit text)" if unit else "")
-        return Problem(path, f"expected a number, got {got!r}", fix)
+    if kind == "finite_number":
+        return Problem(path, f"must be a finite number, got {got}",
+                       "give a number (.inf and .nan are not allowed; to leave a value out, "
+                       "delete the key)")
+    if kind in ("float_parsing", "float_type", "int_parsing", "int_type", "int_from_float"):
+        integer = kind.startswith("int")
+        unit = _unit_of(key)
+        what = "an integer" if integer else "a number"
+        fix = ("write a whole number without a decimal point" if integer else
+               "write a plain number") + (f" in {unit} (SI; no unit text)" if unit else "")
+        if isinstance(got, bool):
+            fix += "; true/false are not numbers"
+        return Problem(path, f"expected {what}, got {got!r}", fix)
+    if kind in ("bool_type", "bool_parsing"):
+        return Problem(path, f"expected true or false, got {got!r}", "write true or false")
+    shapes = {"tuple_type": ("a pair [a, b]", "write [x, y] in m, or [t (s), h (m)]"),
+              "list_type": ("a list [...]", "write a YAML list, e.g. [[0, 0], [10, 0], [10, 5]]"),
+              "dict_type": ("a mapping {key: value}", "write the keys of this section as "
+                            "key: value (see docs/case-schema.md)"),
+              "model_type": ("a mapping {key: value}", "write the keys of this section as "
+                             "key: value (see docs/case-schema.md)"),
+              "string_type": ("a text value", "write a name or text (quote it if it looks "
+                              "like a number)")}
+    if kind in shapes:
+        what, fix = shapes[kind]
+        return Problem(path, f"expected {what}, got {got!r}"[:200], fix)
+    if kind in ("too_long", "too_short"):
+        if loc and isinstance(got, (list, tuple)) and kind == "too_long" and len(got) > 2 and \
+                all(not isinstance(v, (list, dict)) for v in got):
+            return Problem(path, f"expected a pair [a, b], got {len(got)} values",
+                           "write each row as [a, b]")
+        limit = ctx.get("min_length" if kind == "too_short" else "max_length", "?")
+        return Problem(path, f"has {ctx.get('actual_length', '?')} item(s); "
+                       f"{'at least' if kind == 'too_short' else 'at most'} {limit} needed",
+                       "see docs/case-schema.md for this key")
     if kind == "literal_error":
         return Problem(path, f"invalid value {got!r}", f"use one of {ctx.get('expected', '?')}")
     return Problem(path, err["msg"], "see docs/case-schema.md for this key")
@@ -805,25 +896,33 @@ def _problem_from_pydantic(err: dict[str, Any]) -> Problem:
 
 
 def load_case(path: str | Path) -> Case:
-    """Read, parse (``yaml.safe_load``) and validate a case file; raise :class:`CaseError`."""
+    """Read, parse (:func:`slidesim.yaml_input.load_yaml`: safe, duplicate keys refused) and
+    validate a case file; raise :class:`CaseError`."""
     path = Path(path).expanduser()
+    if path.is_dir():
+        raise CaseError([Problem("CASE", f"{path} is a folder", "give the case file (.yaml) "
+                                 "inside it")], path)
     try:
-        text = path.read_text(encoding="utf-8")
+        raw = path.read_bytes()
     except OSError as exc:
         raise CaseError(
             [Problem("CASE", f"cannot read {path}: {exc.strerror or exc}", "give an existing case file")],
             path,
         ) from None
     try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        where = ""
-        mark = getattr(exc, "problem_mark", None)
-        if mark is not None:
-            where = f" at line {mark.line + 1}, column {mark.column + 1}"
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise CaseError([Problem("(file)", f"not UTF-8 text (byte {exc.start} is "
+                                 f"0x{raw[exc.start]:02x})",
+                                 "save the case file as UTF-8 (a text editor's encoding menu)")],
+                        path) from None
+    try:
+        data = load_yaml(text)
+    except YamlInputError as exc:
+        where = f" at line {exc.line}, column {exc.column}" if exc.line is not None else ""
         raise CaseError(
-            [Problem("(file)", f"YAML syntax error{where}: {getattr(exc, 'problem', exc)}",
-                     "correct the YAML syntax (indentation, colons, brackets)")],
+            [Problem("(file)", f"YAML syntax error{where}: {exc.reason}",
+                     "correct the YAML (indentation, colons, brackets; each key once)")],
             path,
         ) from None
     return parse_case(data, base_dir=path.resolve().parent, source_text=text, source_path=path)
@@ -884,12 +983,24 @@ def _check_section(case: Case, problems: list[Problem]) -> None:
         problems.append(Problem("section", "no geometry: neither `file` nor `domains`/`lines`",
                                 "add file: PATH.geojson, or inline domains: and lines:"))
         return
+    if sec.file is None and (sec.lines_file or sec.domains_layer or sec.lines_layer or sec.fields):
+        problems.append(Problem("section", "lines_file, domains_layer, lines_layer and fields "
+                                "go with `file`", "add file: or remove them"))
+        return
     if sec.file is not None:
-        path = case.path_of(sec.file)
-        if not path.is_file():
-            problems.append(Problem("section.file", f"file not found: {path}",
-                                    "give a path relative to the case file"))
-            return
+        for key in ("file", "lines_file"):
+            if getattr(sec, key) is None:
+                continue
+            path = case.path_of(getattr(sec, key))
+            if path.is_dir():
+                problems.append(Problem(f"section.{key}", f"{path} is a folder, not a section "
+                                        "file", "give the .geojson, .gpkg, .dxf or .wkt file "
+                                        "inside it"))
+                return
+            if not path.is_file():
+                problems.append(Problem(f"section.{key}", f"file not found: {path}",
+                                        "give a path relative to the case file"))
+                return
     else:
         if not sec.domains:
             problems.append(Problem("section.domains", "no domains", "add at least one domain"))
@@ -930,7 +1041,10 @@ def _check_section(case: Case, problems: list[Problem]) -> None:
         return
     spec = sec.model_dump(mode="json", exclude_none=True)
     try:
-        cs = crosssection.load_section(spec, case.base_dir)
+        from slidesim.scene import section_files
+
+        roles = {name: spec_.role for name, spec_ in case.lines.items() if spec_.role}
+        cs = section_files.load_section(spec, case.base_dir, line_roles=roles)
         # Inline materials were checked above with exact paths; let validate() see them as known
         # so the same mistake is not reported twice.
         materials = set(case.materials)
@@ -941,6 +1055,8 @@ def _check_section(case: Case, problems: list[Problem]) -> None:
         items = [s.strip().removeprefix("- ").strip() for s in str(exc).splitlines()]
         items = [s for s in items if s and not (s.endswith(":") and len(items) > 1)]
         mentions_degrees = False
+        if any(p.path.startswith("section") and "duplicate name" in p.message for p in problems):
+            items = [s for s in items if not s.startswith("duplicate name")]  # reported above
         for item in items or [repr(exc)]:
             message, sep, fix = item.partition("; ")
             if not sep:
@@ -952,6 +1068,7 @@ def _check_section(case: Case, problems: list[Problem]) -> None:
                            if not (p.path.startswith("section.domains") and "degrees" in p.message)]
         return
     case._cross_section = cs
+    case._section_notes = list(getattr(cs, "notes", []))
     if sec.file is not None:
         case._domain_materials = {
             k: (v if v is not None else k)
@@ -975,6 +1092,12 @@ def _section_item_path(sec: SectionSpec, message: str) -> str:
 
 def _section_fix(message: str) -> str:
     low = message.lower()
+    if "wkt" in low:
+        return "write the geometry as WKT, e.g. POLYGON ((0 0, 10 0, 10 5, 0 0))"
+    if "non-finite" in low or "nan" in low:
+        return "give a finite number (not NaN or infinity) for every coordinate"
+    if "zero area" in low:
+        return "give at least 3 non-collinear vertices"
     if "overlap" in low:
         return "make the domains share edges without overlapping (offset or clip one polygon)"
     if "self" in low or "valid" in low or "ring" in low:
@@ -1006,13 +1129,17 @@ def _extent_problem(path: str, name: str, width: float, height: float, d_max: fl
 
 
 def _check_extent_inline(case: Case, problems: list[Problem]) -> None:
+    from slidesim.scene.crosssection import looks_like_degrees
+
+    sec = case.section
+    like_deg = looks_like_degrees([p for d in sec.domains or [] for p in d.polygon]
+                                  + [p for ln in sec.lines or [] for p in ln.points])
     for i, dom in enumerate(case.section.domains or []):
         mat = case.materials.get(dom.material)
         if mat is None:
             continue
         xs = [p[0] for p in dom.polygon]
         ys = [p[1] for p in dom.polygon]
-        like_deg = all(abs(x) <= 180 for x in xs) and all(abs(y) <= 90 for y in ys)
         p = _extent_problem(f"section.domains[{i}].polygon", dom.name, max(xs) - min(xs),
                             max(ys) - min(ys), mat.grains.d_max_m, like_deg)
         if p is not None:
@@ -1020,6 +1147,9 @@ def _check_extent_inline(case: Case, problems: list[Problem]) -> None:
 
 
 def _check_extent_file(case: Case, cs: Any, problems: list[Problem]) -> None:
+    from slidesim.scene.crosssection import looks_like_degrees
+
+    like_deg = looks_like_degrees(cs._all_coordinates())
     polygons = _names_and_attr(getattr(cs, "domains", None), "polygon")
     for name, poly in polygons.items():
         mat = case.materials.get(case._domain_materials.get(name, ""))
@@ -1027,7 +1157,6 @@ def _check_extent_file(case: Case, cs: Any, problems: list[Problem]) -> None:
         if mat is None or bounds is None or len(bounds) != 4:
             continue
         x0, y0, x1, y1 = bounds
-        like_deg = max(abs(x0), abs(x1)) <= 180 and max(abs(y0), abs(y1)) <= 90
         p = _extent_problem("section", name, x1 - x0, y1 - y0, mat.grains.d_max_m, like_deg)
         if p is not None:
             problems.append(p)
@@ -1067,7 +1196,34 @@ def _known_names_text(case: Case) -> str:
             f"known lines: {', '.join(case._line_roles) or '(none)'}")
 
 
+NAME_PATTERN = re.compile(r"^\w[\w.+-]*$")
+"""Names of domains, lines and materials: they become HDF5 group names, VTK field names and
+parts of file names, so a letter, digit or _ first, then those and . + - (no /, spaces, or
+control characters)."""
+
+
+def _check_name_text(case: Case, problems: list[Problem]) -> None:
+    where = [(f"materials.{m}", m, "material") for m in case.materials]
+    sec = case.section
+    for i, dom in enumerate(sec.domains or []):
+        where.append((f"section.domains[{i}].name", dom.name, "domain"))
+    for i, line in enumerate(sec.lines or []):
+        where.append((f"section.lines[{i}].name", line.name, "line"))
+    if sec.file is not None:
+        where += [("section.file", n, "domain") for n in case._domain_materials]
+        where += [("section.file", n, "line") for n in case._line_roles]
+    for path, name, kind in where:
+        if len(name) > 64 or not NAME_PATTERN.match(name):
+            problems.append(Problem(path, f"{kind} name {name!r} cannot be used: names become "
+                                    "HDF5 groups and file names",
+                                    "use at most 64 letters, digits and _ . + - , starting with "
+                                    "a letter, digit or _ (e.g. " +
+                                    repr(re.sub(r"[^\w.+-]", "_", name).lstrip(".+-")[:64] or "L1")
+                                    + ")"))
+
+
 def _check_names(case: Case, problems: list[Problem]) -> None:
+    _check_name_text(case, problems)
     domains = case._domain_materials
     lines = case._line_roles
     everything = list(domains) + list(lines)
@@ -1166,11 +1322,47 @@ def _check_triggers(case: Case, problems: list[Problem]) -> None:
         if not path.is_file():
             problems.append(Problem("triggers.seismic.accelerogram", f"file not found: {path}",
                                     "give a CSV (t, a_x, a_y) relative to the case file"))
+        else:
+            from slidesim.errors import InputError
+            from slidesim.loads.seismic import read_accelerogram
+
+            try:  # the parser the run uses, so that what check accepts, run reads
+                read_accelerogram(path)
+            except InputError as exc:
+                problems.append(Problem("triggers.seismic.accelerogram", str(exc),
+                                        "give rows of three numbers t (s), a_x, a_y (m/s²), "
+                                        "times increasing; separators , ; or blanks"))
     er = case.triggers.erosion
     if er is not None and er.line not in lines:
         problems.append(Problem("triggers.erosion.line", f"unknown name '{er.line}' in "
                                 f"triggers.erosion.line; known lines: {', '.join(lines) or '(none)'}",
                                 f"use a line of the section{_closest(er.line, list(lines))}"))
+    elif er is not None and case._cross_section is not None:
+        _check_erosion_reach(case, problems)
+
+
+def _check_erosion_reach(case: Case, problems: list[Problem]) -> None:
+    """The erosion window must sweep some granular domain, or it would remove nothing."""
+    import shapely
+    from shapely import ops
+
+    er = case.triggers.erosion
+    line = shapely.LineString(case._cross_section.line(er.line).points)
+    if er.start_m >= line.length:
+        problems.append(Problem("triggers.erosion.start_m", f"{er.start_m:g} m is beyond the end "
+                                f"of line '{er.line}' ({line.length:.6g} m long): the window "
+                                "would remove nothing", f"give start_m < {line.length:.6g} m"))
+        return
+    thickness = max(m.grains.d_max_m for m in case.materials.values())  # as the run builds it
+    swept = shapely.buffer(ops.substring(line, er.start_m, line.length), thickness,
+                           single_sided=True)
+    domains = shapely.union_all([d.polygon for d in case._cross_section.domains])
+    if shapely.intersection(swept, domains).area <= 1e-3 * thickness**2:  # slivers along an edge
+        problems.append(Problem("triggers.erosion", f"the window along '{er.line}' from "
+                                f"{er.start_m:g} m sweeps no domain (it removes disks within "
+                                f"{thickness:g} m on the line's left side): it would remove "
+                                "nothing", "choose a line the domains rest on, or a start_m "
+                                "before the grains"))
 
 
 def max_time_step(case: Case) -> tuple[float, float, str]:
@@ -1258,6 +1450,13 @@ def _cross_check(case: Case) -> list[Problem]:
     if case._line_roles or case._domain_materials:  # names known (else the section failed)
         _check_names(case, problems)
         _check_triggers(case, problems)
+    if not problems and case._cross_section is not None:
+        from slidesim.scene.size_estimate import estimate, size_problem
+
+        case._size = estimate(case)
+        too_big = size_problem(case, case._size)
+        if too_big:
+            problems.append(Problem(*too_big))
     return problems
 
 

@@ -1,6 +1,7 @@
 """The ``slidesim`` command line: parse, call the library, print. No physics here.
 
-Exit codes (INTERFACES.md): 0 success, 1 the run failed (e.g. the solver diverged), 2 bad input.
+Exit codes (:mod:`slidesim.cli_guard`, docs/cli.md): 0 success, 1 the run failed (e.g. the
+solver diverged), 2 bad input, 3 the slope did not relax, 70 internal error, 130 interrupted.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from slidesim.cli_bench import bench_command
 from slidesim.cli_calibrate import calibrate_command, sweep_command
 from slidesim.cli_check import check_command
 from slidesim.cli_guard import SlidesimGroup, guarded
+from slidesim.cli_init import init_command
 from slidesim.cli_labtests import biaxial_command, shear_command
 from slidesim.cli_prepare import prepare_command
 from slidesim.cli_run import export_vtk_command, run_command
@@ -59,7 +61,7 @@ def verify_command(as_json: bool, names: tuple[str, ...]) -> None:
 
 
 for command in (run_command, check_command, prepare_command, biaxial_command, shear_command, export_vtk_command,
-                calibrate_command, sweep_command, bench_command):
+                calibrate_command, sweep_command, bench_command, init_command):
     main.add_command(command)
 
 if __name__ == "__main__":  # pragma: no cover

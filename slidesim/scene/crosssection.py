@@ -4,8 +4,8 @@ A cross-section (SPEC §4, thesis 5.2) is drawn along the slide direction in pro
 (x along the section, y up). Each polygon is a :class:`Domain` that deposition fills with disks;
 each :class:`SectionLine` is a rigid polyline of the box (rupture surface, buttress, ...).
 
-Constructors read the same content from a plain mapping, a GeoJSON FeatureCollection or WKT;
-:func:`validate` rejects a section before any work is done, with a message that names the feature
+Constructors read a plain mapping or WKT; files (GeoJSON, WKT, GeoPackage, DXF) are read by
+:mod:`slidesim.scene.section_files`. :func:`validate` rejects a section before any work is done, with a message that names the feature
 and says how to fix it.
 
 WKT text file format (``*.wkt``), one feature per line, ``#`` starts a comment::
@@ -18,10 +18,8 @@ Names, materials and roles are single words (no spaces).
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 import shapely
@@ -72,6 +70,8 @@ class CrossSection:
 
     domains: list[Domain] = field(default_factory=list)
     lines: list[SectionLine] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    """What reading the file changed (Z dropped, parts joined, units converted), for the user."""
 
     # ------------------------------------------------------------------ look-up
     def domain(self, name: str) -> Domain:
@@ -118,52 +118,17 @@ class CrossSection:
         if unknown:
             raise SectionError(f"unknown section keys {sorted(unknown)}; use 'domains' and 'lines'")
         domains = []
-        for i, dd in enumerate(d.get("domains", [])):
+        for i, dd in enumerate(_list_of_dicts(d.get("domains", []), "domains")):
             _require_keys(dd, ("name", "material", "polygon"), f"domain #{i}")
-            ring = np.asarray(dd["polygon"], dtype=float)
-            if ring.ndim != 2 or ring.shape[1] != 2 or len(ring) < 3:
-                raise SectionError(
-                    f"domain {dd['name']!r}: 'polygon' must be a list of >= 3 [x, y] points")
-            holes = [np.asarray(h, dtype=float) for h in dd.get("holes", [])]
+            what = f"domain {dd['name']!r}"
+            ring = _points(dd["polygon"], f"{what}: 'polygon'", 3)
+            holes = [_points(h, f"{what}: hole", 3) for h in dd.get("holes", []) or []]
             domains.append(Domain(str(dd["name"]), shapely.Polygon(ring, holes), str(dd["material"])))
         lines = []
-        for i, ld in enumerate(d.get("lines", [])):
+        for i, ld in enumerate(_list_of_dicts(d.get("lines", []), "lines")):
             _require_keys(ld, ("name", "role", "points"), f"line #{i}")
-            lines.append(SectionLine(str(ld["name"]), str(ld["role"]),
-                                     np.asarray(ld["points"], dtype=float).reshape(-1, 2)))
-        return cls(domains, lines)
-
-    @classmethod
-    def from_geojson(cls, path_or_dict) -> "CrossSection":
-        """From a GeoJSON FeatureCollection (path or dict). Feature properties: ``kind``
-        (``domain`` or ``line``), ``name``, ``material`` (domains), ``role`` (lines); geometries
-        Polygon (domains) and LineString (lines), in projected metres."""
-        if isinstance(path_or_dict, (str, Path)):
-            data = json.loads(Path(path_or_dict).read_text())
-        else:
-            data = path_or_dict
-        if data.get("type") != "FeatureCollection":
-            raise SectionError("GeoJSON section must be a FeatureCollection of Polygon/LineString features")
-        domains, lines = [], []
-        for i, feat in enumerate(data.get("features", [])):
-            props = feat.get("properties") or {}
-            kind = props.get("kind")
-            name = props.get("name", f"feature #{i}")
-            geom = shapely.geometry.shape(feat["geometry"])
-            if kind == "domain":
-                if "material" not in props:
-                    raise SectionError(f"domain {name!r}: add a 'material' property")
-                if geom.geom_type != "Polygon":
-                    raise SectionError(f"domain {name!r}: geometry is {geom.geom_type}; use a Polygon")
-                domains.append(Domain(str(name), geom, str(props["material"])))
-            elif kind == "line":
-                if "role" not in props:
-                    raise SectionError(f"line {name!r}: add a 'role' property (e.g. {', '.join(LINE_ROLES)})")
-                if geom.geom_type != "LineString":
-                    raise SectionError(f"line {name!r}: geometry is {geom.geom_type}; use a LineString")
-                lines.append(SectionLine(str(name), str(props["role"]), shapely.get_coordinates(geom)))
-            else:
-                raise SectionError(f"feature {name!r}: property 'kind' must be 'domain' or 'line', got {kind!r}")
+            pts = _points(ld["points"], f"line {ld['name']!r}: 'points'", 1)  # validate() counts
+            lines.append(SectionLine(str(ld["name"]), str(ld["role"]), pts))
         return cls(domains, lines)
 
     @classmethod
@@ -184,26 +149,24 @@ class CrossSection:
             lns.append(SectionLine(name, role, shapely.get_coordinates(geom)))
         return cls(doms, lns)
 
-    @classmethod
-    def from_wkt_file(cls, path) -> "CrossSection":
-        """From a ``*.wkt`` text file (format in the module docstring)."""
-        domains: dict[str, tuple[str, str]] = {}
-        lines: dict[str, tuple[str, str]] = {}
-        doms_list, lines_list = [], []
-        for k, raw in enumerate(Path(path).read_text().splitlines(), start=1):
-            text = raw.split("#", 1)[0].strip()
-            if not text:
-                continue
-            parts = text.split(None, 3)
-            if len(parts) < 4 or parts[0] not in ("domain", "line"):
-                raise SectionError(
-                    f"{path}:{k}: expected 'domain <name> <material> POLYGON (...)' or "
-                    f"'line <name> <role> LINESTRING (...)'")
-            kind, name, attr, wkt = parts
-            (doms_list if kind == "domain" else lines_list).append(name)
-            (domains if kind == "domain" else lines)[name] = (wkt, attr)
-        _check_duplicates(doms_list + lines_list)
-        return cls.from_wkt(domains, lines)
+
+def _list_of_dicts(value, key: str) -> list:
+    if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+        raise SectionError(f"'{key}' must be a list of objects (one per {key[:-1]})")
+    return value
+
+
+def _points(value, what: str, min_points: int) -> np.ndarray:
+    """(k, 2) float array of finite [x, y] points, at least ``min_points``."""
+    try:
+        pts = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise SectionError(f"{what} must be a list of [x, y] numbers in m") from None
+    if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < min_points:
+        raise SectionError(f"{what} must be a list of >= {min_points} [x, y] points")
+    if not np.isfinite(pts).all():
+        raise SectionError(f"{what} has a non-finite coordinate (NaN or infinity); give numbers")
+    return pts
 
 
 def _require_keys(d: dict, keys, what: str):
@@ -219,36 +182,24 @@ def _read_wkt(wkt: str, what: str):
         raise SectionError(f"{what}: cannot parse WKT ({exc}); write e.g. 'POLYGON ((0 0, 10 0, 10 5, 0 0))'") from None
 
 
-def _check_duplicates(names):
-    seen = set()
-    for n in names:
-        if n in seen:
-            raise SectionError(f"duplicate name {n!r}: every domain and line needs a unique name; rename one")
-        seen.add(n)
+MAX_COORDINATE = 1e8
+"""m: larger coordinates are not a cross-section (UTM northings stay below 1e7 m)."""
+
+DEGREE_EXTENT = 5.0
+"""A section whose coordinates all fit longitude/latitude ranges and span less than this is
+read as degrees: 5° is over 500 km, 5 m a laboratory slope, not a landslide cross-section."""
 
 
-def load_section(spec: dict, base_dir: Path | str = ".") -> CrossSection:
-    """A section from a case entry: ``{"file": "x.geojson" | "x.json" | "x.wkt"}`` (relative to
-    ``base_dir``) or inline ``{"domains": [...], "lines": [...]}`` (see :meth:`CrossSection.from_mapping`)."""
-    if "file" in spec:
-        if set(spec) - {"file"}:
-            raise SectionError("a section given by 'file' takes no other keys")
-        path = Path(base_dir) / spec["file"]
-        if not path.exists():
-            raise SectionError(f"section file {str(path)!r} not found; paths are relative to the case file")
-        suffix = path.suffix.lower()
-        if suffix in (".geojson", ".json"):
-            data = json.loads(path.read_text())
-            if data.get("type") == "FeatureCollection":
-                return CrossSection.from_geojson(data)
-            return CrossSection.from_mapping(data)
-        if suffix == ".wkt":
-            return CrossSection.from_wkt_file(path)
-        raise SectionError(f"section file {path.name!r}: use .geojson, .json or .wkt")
-    return CrossSection.from_mapping(spec)
+def looks_like_degrees(xy) -> bool:
+    """Whether the (k, 2) coordinates of a whole section look like longitude/latitude."""
+    xy = np.asarray(xy, float).reshape(-1, 2)
+    if not len(xy) or not np.isfinite(xy).all():
+        return False
+    extent = float(np.max(xy.max(axis=0) - xy.min(axis=0)))
+    return bool(np.all(np.abs(xy[:, 0]) <= 180) and np.all(np.abs(xy[:, 1]) <= 90)
+                and extent < DEGREE_EXTENT)
 
 
-# ---------------------------------------------------------------------------- validation
 def validate(section: CrossSection, materials: set[str] | None = None,
              support_tolerance: float | None = None) -> None:
     """Check a section before any work; raise :class:`SectionError` listing every problem.
@@ -261,11 +212,9 @@ def validate(section: CrossSection, materials: set[str] | None = None,
     """
     problems: list[str] = []
     names = [d.name for d in section.domains] + [ln.name for ln in section.lines]
-    seen: set[str] = set()
-    for n in names:
-        if n in seen:
-            problems.append(f"duplicate name {n!r}: every domain and line needs a unique name; rename one")
-        seen.add(n)
+    for n in dict.fromkeys(n for n in names if names.count(n) > 1):
+        problems.append(f"duplicate name {n!r} ({names.count(n)} features): every domain and line "
+                        "needs a unique name; rename all but one")
     if not section.domains and not section.lines:
         raise SectionError("the section is empty: give at least one domain or line")
 
@@ -276,9 +225,13 @@ def validate(section: CrossSection, materials: set[str] | None = None,
             problems.append(f"line {ln.name!r} has non-finite coordinates; fix its points")
 
     xy = section._all_coordinates()
+    if len(xy) and np.isfinite(xy).all() and np.abs(xy).max() > MAX_COORDINATE:
+        raise SectionError(f"a coordinate is {np.abs(xy).max():.3g} m from the origin, beyond "
+                           f"{MAX_COORDINATE:.0e} m; give projected metres (shift the section "
+                           "near the origin if needed)")
     if len(xy) and np.all(np.isfinite(xy)):
         extent = float(np.max(xy.max(axis=0) - xy.min(axis=0)))
-        if np.all(np.abs(xy[:, 0]) <= 180) and np.all(np.abs(xy[:, 1]) <= 90) and extent < 5:
+        if looks_like_degrees(xy):
             problems.append(
                 f"the coordinates (extent {extent:.3g}) look like longitude/latitude in degrees; "
                 f"reproject to metres (e.g. UTM) with x along the section and y up")
@@ -290,13 +243,20 @@ def validate(section: CrossSection, materials: set[str] | None = None,
         if not isinstance(d.polygon, shapely.Polygon):
             problems.append(f"domain {d.name!r} is a {d.polygon.geom_type}; give a single Polygon")
             continue
-        if not shapely.is_valid(d.polygon):
-            problems.append(
-                f"domain {d.name!r} has an invalid polygon ({shapely.is_valid_reason(d.polygon)}); "
-                f"fix the ring so it does not self-intersect (e.g. reorder its vertices or split it)")
+        if not np.isfinite(shapely.get_coordinates(d.polygon)).all():
+            problems.append(f"domain {d.name!r} has a non-finite vertex (NaN or infinity); give "
+                            "numbers for every vertex")
             continue
-        if d.polygon.area <= 0:
+        if shapely.convex_hull(d.polygon).area <= 0:
             problems.append(f"domain {d.name!r} has zero area; give at least 3 non-collinear vertices")
+            continue
+        if not shapely.is_valid(d.polygon):
+            reason = shapely.is_valid_reason(d.polygon)
+            fix = ("fix the ring so it does not cross itself (reorder its vertices around the "
+                   "outline, or split it in two)" if "elf-intersection" in reason else
+                   "remove repeated or collinear vertices" if "few points" in reason else
+                   "redraw the polygon (one outer ring, holes inside it)")
+            problems.append(f"domain {d.name!r} has an invalid polygon ({reason}); {fix}")
             continue
         valid_domains.append(d)
         if materials is not None and d.material not in materials:
