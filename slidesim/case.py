@@ -1055,9 +1055,11 @@ def _check_section(case: Case, problems: list[Problem]) -> None:
         items = [s.strip().removeprefix("- ").strip() for s in str(exc).splitlines()]
         items = [s for s in items if s and not (s.endswith(":") and len(items) > 1)]
         mentions_degrees = False
-        if any(p.path.startswith("section") and "duplicate name" in p.message for p in problems):
+        reported = any(p.path.startswith("section") and "duplicate name" in p.message
+                       for p in problems)
+        if reported:
             items = [s for s in items if not s.startswith("duplicate name")]  # reported above
-        for item in items or [repr(exc)]:
+        for item in items or ([] if reported else [str(exc)]):
             message, sep, fix = item.partition("; ")
             if not sep:
                 message, fix = item, _section_fix(item)
@@ -1511,7 +1513,9 @@ def case_cache_key(case: Case, part: str = "relaxed") -> str:
         "deposition": resolved["run"]["preparation"]["deposition"],
     }
     if part == "relaxed":
-        content["relaxation"] = resolved["run"]["preparation"]["relaxation"]
+        relaxation = dict(resolved["run"]["preparation"]["relaxation"])
+        relaxation.pop("allow_unrelaxed")  # what the run does with the scene, not how it is made
+        content["relaxation"] = relaxation
         content["solver"] = resolved["solver"]
         content["lines"] = resolved["lines"]
         content["interactions"] = resolved["interactions"]

@@ -68,8 +68,13 @@ def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, st
     """Biaxial test series → φ*_P, φ*_R, c, A*, ψ with curves and Mohr circles (SPEC §5)."""
     from pathlib import Path
 
-    from slidesim.labtests.biaxial import (BiaxialSettings, average_over_seeds, run_series,
-                                           write_outputs)
+    from slidesim.io.atomic import write_text
+    from slidesim.labtests.biaxial import (
+        BiaxialSettings,
+        average_over_seeds,
+        run_series,
+        write_outputs,
+    )
     from slidesim.labtests.mohr_coulomb import _finite
     from slidesim.labtests.sample import make_sample
 
@@ -121,7 +126,7 @@ def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, st
     summary["wall_time_s"] = time.perf_counter() - start
     summary = _finite(summary)
     Path(out_dir).mkdir(parents=True, exist_ok=True)
-    (Path(out_dir) / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False))
+    write_text(Path(out_dir) / "summary.json", json.dumps(summary, indent=2, allow_nan=False))
     if as_json:
         click.echo(json.dumps(summary))
     elif len(seed_list) > 1:

@@ -17,6 +17,7 @@ one step is the list of phases in :mod:`slidesim.step`.
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
@@ -78,8 +79,9 @@ class SolverSettings:
     acceleration: str = "none"
 
     def __post_init__(self):
-        if not (self.tolerance > 0):
-            raise InputError(f"solver.tolerance = {self.tolerance}: must be > 0 (e.g. 1e-4)")
+        if not (0 < self.tolerance < math.inf):
+            raise InputError(f"solver.tolerance = {self.tolerance}: must be a finite number > 0 "
+                             "(e.g. 1e-4)")
         if self.max_sweeps < 1 or self.min_sweeps < 1 or self.min_sweeps > self.max_sweeps:
             raise InputError("solver: need 1 ≤ min_sweeps ≤ max_sweeps")
         if self.measure not in MEASURES:
@@ -178,9 +180,13 @@ def _finite_array(value, what: str, shape) -> np.ndarray:
         arr = shape(np.asarray(value, dtype=float))
     except (TypeError, ValueError) as exc:
         raise InputError(f"{what}: {exc}; give numbers of the documented shape") from None
-    bad = np.flatnonzero(~np.isfinite(arr).reshape(len(arr), -1).all(axis=1)) if arr.ndim else []
+    if arr.ndim == 0:
+        if not np.isfinite(arr):
+            raise InputError(f"{what} = {arr}: give a finite number")
+        return arr
+    bad = np.flatnonzero(~np.isfinite(arr).reshape(len(arr), -1).all(axis=1))
     if len(bad):
-        raise InputError(f"{what}: disk {bad[0]} has a non-finite value ({arr[bad[0]]}); "
+        raise InputError(f"{what}: item {bad[0]} has a non-finite value ({arr[bad[0]]}); "
                          "give finite numbers")
     return arr
 
@@ -237,6 +243,7 @@ class Simulation:
         self.detector = Detector()
         self.contact_updates = 0  # Σ sweeps × active contacts, for throughput figures
         if gravity is not None:
+            _finite_array(gravity, "gravity (m/s²)", lambda a: a.reshape(1, 2))
             self.add_load(Gravity(gravity))
 
     # ------------------------------------------------------------------ building
@@ -276,7 +283,7 @@ class Simulation:
 
     def add_line(self, name: str, points, **interaction) -> int:
         """A named rigid line (polyline of ≥ 2 points, m), fixed until :meth:`drive_line`."""
-        pts = np.asarray(points, float)
+        pts = _finite_array(points, f"line {name!r}: points", lambda a: a)
         if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
             raise InputError(f"line {name!r}: points must be a list of ≥ 2 (x, y) pairs")
         seglen = np.linalg.norm(np.diff(pts, axis=0), axis=1)

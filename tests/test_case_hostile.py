@@ -185,3 +185,26 @@ def test_a_section_too_big_to_run_is_refused_unless_allowed(folder):
     half = CASE.replace("run: {", f"run: {{max_disks: {1000}, ")
     (error,) = _problems(folder, half)  # the limit applies to small cases too: ~2 000 > 1 000
     assert error["path"] == "run.max_disks"
+
+
+def test_a_bad_wkt_line_gets_a_wkt_fix(folder):
+    (folder / "s.wkt").write_text("domain L1 L1 POLYGON ((0 0, 10 0, 10 5\n"
+                                  "line SR rupture_surface LINESTRING (0 0, 10 0)\n")
+    errors = _problems(folder, CASE.replace("file: section.geojson", "file: s.wkt"))
+    assert "cannot parse WKT" in errors[0]["message"]
+    assert "POLYGON ((0 0" in errors[0]["fix"] and "cross itself" not in errors[0]["fix"]
+
+
+def test_a_duplicate_inline_name_is_reported_once(folder):
+    inline = """\
+section:
+  domains:
+    - {name: A, material: rock, polygon: [[0, 0], [20, 0], [20, 10], [0, 10]]}
+  lines:
+    - {name: A, role: rupture_surface, points: [[-1, 0], [21, 0]]}
+materials:
+  rock: {grains: {d_min_m: 1.0, d_max_m: 2.0}, mu_s: 0.3, mu_r: 0.1, sigma_a_n_m: 0.0}
+run: {duration_s: 1.0}
+"""
+    errors = _problems(folder, inline)
+    assert sum("duplicate name" in e["message"] for e in errors) == 1, errors

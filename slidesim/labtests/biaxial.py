@@ -23,7 +23,13 @@ from dataclasses import asdict, dataclass, field
 import numba as nb
 import numpy as np
 
-from slidesim.labtests.mohr_coulomb import Envelope, _finite, envelope_line, fit_envelope
+from slidesim.io.atomic import write_text
+from slidesim.labtests.mohr_coulomb import (
+    Envelope,
+    _finite,
+    envelope_line,
+    fit_envelope,
+)
 from slidesim.labtests.sample import Sample
 
 I_WARN = 1e-2
@@ -631,7 +637,7 @@ def write_outputs(series: BiaxialSeries, out, extra: dict | None = None) -> dict
                 ds.attrs["units"] = units
                 ds.attrs["description"] = info
     json_summary = _finite(json.loads(json.dumps(summary, default=float)))
-    (out / "summary.json").write_text(json.dumps(json_summary, indent=2, allow_nan=False))
+    write_text(out / "summary.json", json.dumps(json_summary, indent=2, allow_nan=False))
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
     for r in series.tests:

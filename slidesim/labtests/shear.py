@@ -22,11 +22,23 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from slidesim.analysis.fabric import fabric_anisotropy
-from slidesim.analysis.networks import (POPULATIONS, force_classes, k_index,
-                                        load_bearing_skeleton, partial_friction, populations,
-                                        strong_weak)
+from slidesim.analysis.networks import (
+    POPULATIONS,
+    force_classes,
+    k_index,
+    load_bearing_skeleton,
+    partial_friction,
+    populations,
+    strong_weak,
+)
 from slidesim.analysis.pdfs import fit_pdf
-from slidesim.analysis.stress import contact_geometry, principal, shear_ratio, stress_tensor
+from slidesim.analysis.stress import (
+    contact_geometry,
+    principal,
+    shear_ratio,
+    stress_tensor,
+)
+from slidesim.io.atomic import write_text
 from slidesim.labtests.mohr_coulomb import _finite
 from slidesim.labtests.sample import Sample
 
@@ -243,7 +255,7 @@ def write_outputs(result: ShearResult, out, extra: dict | None = None) -> dict:
             ds.attrs["units"] = units
             ds.attrs["description"] = info
     data = _finite(json.loads(json.dumps(data, default=float)))
-    (out / "summary.json").write_text(json.dumps(data, indent=2, allow_nan=False))
+    write_text(out / "summary.json", json.dumps(data, indent=2, allow_nan=False))
 
     fig, ax = plt.subplots(figsize=(6, 4))
     ax.plot(r.gamma, r.mu, label="μ* (contacts)")

@@ -303,12 +303,12 @@ def test_add_disks_takes_a_density_per_disk():
 
 
 @pytest.mark.parametrize("kwargs, words", [
-    (dict(x=[[0.0, np.nan]], r=0.5), "centres x: disk 0 has a non-finite"),
-    (dict(x=[[0.0, 0.0], [np.inf, 1.0]], r=0.5), "centres x: disk 1 has a non-finite"),
-    (dict(x=[[0.0, 0.0]], r=0.5, density=np.inf), "density: disk 0 has a non-finite"),
+    (dict(x=[[0.0, np.nan]], r=0.5), "centres x: item 0 has a non-finite"),
+    (dict(x=[[0.0, 0.0], [np.inf, 1.0]], r=0.5), "centres x: item 1 has a non-finite"),
+    (dict(x=[[0.0, 0.0]], r=0.5, density=np.inf), "density: item 0 has a non-finite"),
     (dict(x=[[0.0, 0.0]], r=0.5, density=-1.0), "density of disk 0 is -1"),
     (dict(x=[[0.0, 0.0]], r=[0.5, 0.6]), "radii r:"),
-    (dict(x=[[0.0, 0.0]], r=0.5, v=[np.nan, 0.0]), "velocities v: disk 0"),
+    (dict(x=[[0.0, 0.0]], r=0.5, v=[np.nan, 0.0]), "velocities v: item 0"),
     (dict(x="corner", r=0.5), "centres x:"),
 ])
 def test_add_disks_refuses_bad_arrays_where_they_enter(kwargs, words):
@@ -316,3 +316,14 @@ def test_add_disks_refuses_bad_arrays_where_they_enter(kwargs, words):
     with pytest.raises(InputError, match=words):
         sim.add_disks("A", **kwargs)
     assert sim.disks.n == 0  # nothing half-added
+
+
+@pytest.mark.parametrize("make, words", [
+    (lambda: Simulation(dt=1e-3, gravity=(0.0, np.nan)), "gravity"),
+    (lambda: Simulation(dt=1e-3).add_line("L", [[0.0, 0.0], [np.inf, 1.0]]), "line 'L': points"),
+    (lambda: Simulation(dt=np.nan), "dt = nan"),
+    (lambda: SolverSettings(tolerance=np.inf), "tolerance"),
+])
+def test_api_numbers_are_finite_where_they_enter(make, words):
+    with pytest.raises((InputError, ValueError), match=words):
+        make()
