@@ -35,6 +35,8 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator
 
+from slidesim.strict_types import Integer, Number
+
 TABLE_FORMAT = "slidesim-calibration-table"
 TABLE_VERSION = 1
 PARAMETERS = ("mu_s", "mu_r", "sigma_a_pa")
@@ -58,23 +60,23 @@ class SpecError(ValueError):
 
 # ------------------------------------------------------------------------------- sweep spec
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class Protocol(_Strict):
     """The biaxial protocol of every point (docs/labtests.md, "Reduced protocol")."""
 
-    n_disks: int = Field(400, ge=20, description="disks per sample")
+    n_disks: Integer = Field(400, ge=20, description="disks per sample")
     seeds: list[int] = Field([1], min_length=1, description="one sample and series per seed; "
                              "the point's values are the means over the seeds")
-    d_min_m: float = Field(1.0, gt=0, description="smallest diameter, m")
-    d_max_m: float = Field(4.0, gt=0, description="largest diameter, m")
-    aspect: float = Field(2.0, gt=0, description="sample height / width")
-    dt_s: float = Field(5e-3, gt=0, description="time step at p = 1 MN/m, s (scaled by √(1 MN/m / p))")
-    tolerance: float = Field(1e-3, gt=0, description="Gauss–Seidel tolerance")
-    max_sweeps: int = Field(200, ge=1, description="Gauss–Seidel sweeps per step at most")
-    strain_max: float = Field(0.10, gt=0, le=0.5, description="stop each test at this ε1")
-    inertial_target: float = Field(4e-3, gt=0, description="inertial number of the loading")
+    d_min_m: Number = Field(1.0, gt=0, description="smallest diameter, m")
+    d_max_m: Number = Field(4.0, gt=0, description="largest diameter, m")
+    aspect: Number = Field(2.0, gt=0, description="sample height / width")
+    dt_s: Number = Field(5e-3, gt=0, description="time step at p = 1 MN/m, s (scaled by √(1 MN/m / p))")
+    tolerance: Number = Field(1e-3, gt=0, description="Gauss–Seidel tolerance")
+    max_sweeps: Integer = Field(200, ge=1, description="Gauss–Seidel sweeps per step at most")
+    strain_max: Number = Field(0.10, gt=0, le=0.5, description="stop each test at this ε1")
+    inertial_target: Number = Field(4e-3, gt=0, description="inertial number of the loading")
     membrane: Literal["envelope", "column"] = Field(
         "envelope", description="lateral membrane: 'envelope' (pressure on the sample's outer "
         "surface, the default) or 'column' (the thesis' column of disks; fails at μ_s → 0). "
@@ -106,10 +108,10 @@ def _grid(values, name, lower=0.0):
 class SweepSpec(_Strict):
     """The grid (μ_s × μ_r × σ_a) and the biaxial series run at every point."""
 
-    mu_s: list[float] = Field(min_length=1, description="sliding friction coefficients")
-    mu_r: list[float] = Field(min_length=1, description="rolling friction coefficients")
-    sigma_a_pa: list[float] = Field(min_length=1, description="adhesions σ_a, N/m")
-    pressures_pa: list[float] = Field(min_length=2, description="confining pressures, N/m (≥ 2 "
+    mu_s: list[Number] = Field(min_length=1, description="sliding friction coefficients")
+    mu_r: list[Number] = Field(min_length=1, description="rolling friction coefficients")
+    sigma_a_pa: list[Number] = Field(min_length=1, description="adhesions σ_a, N/m")
+    pressures_pa: list[Number] = Field(min_length=2, description="confining pressures, N/m (≥ 2 "
                                       "for an envelope)")
     protocol: Protocol = Field(default_factory=Protocol)
 

@@ -25,12 +25,12 @@ import types
 import typing
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, Strict, ValidationError
-from pydantic.types import AllowInfNan
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
 
 from slidesim import __version__
+from slidesim.strict_types import Flag, Integer, Number
 from slidesim.yaml_input import YamlInputError, load_yaml
 
 GRAVITY_M_S2 = 9.81
@@ -44,13 +44,6 @@ CACHE_FORMAT = 1
 
 LineRole = Literal["rupture_surface", "buttress", "separation_surface", "wall"]
 
-Number = Annotated[float, Strict(), AllowInfNan(False)]
-"""A finite real number: an integer or a decimal in the file; not true/false, not a quoted
-string, not .inf or .nan."""
-Integer = Annotated[int, Strict()]
-"""An integer written as one (not 1.0, not true)."""
-Flag = Annotated[bool, Strict()]
-"""true or false (not 1, "yes" or "on")."""
 Point = tuple[Number, Number]
 
 

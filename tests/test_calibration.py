@@ -136,6 +136,10 @@ GOOD = {"mu_s": [0.3, 0.1], "mu_r": [0.0], "sigma_a_pa": [0.0, 1e5],
     ({"mu_s": [0.1, 0.1]}, "mu_s"),
     ({"sigma_a_pa": [-1.0]}, "sigma_a_pa"),
     ({"mu_r": "0.1"}, "mu_r"),
+    ({"mu_s": [0.1, float("inf")]}, "mu_s.1"),
+    ({"pressures_pa": [1e5, float("nan")]}, "pressures_pa.1"),
+    ({"protocol": {"n_disks": True}}, "protocol.n_disks"),
+    ({"protocol": {"tolerance": float("inf")}}, "protocol.tolerance"),
 ])
 def test_spec_errors_name_the_field(change, field):
     with pytest.raises(SpecError) as err:
