@@ -188,3 +188,25 @@ def test_a_converged_step_keeps_bonded_pairs_at_their_distance(bonded_pile, meth
     assert len(common) > 0.9 * len(key0)  # the bonded packing holds
     drift = np.abs(gap1[b] - gap0[a]) / length[a]
     assert drift.max() < 0.01 * 0.02, f"largest drift {drift.max():.2e} ℓ"
+
+
+def test_frictional_contacts_skip_the_rolling_law_without_changing_the_solution():
+    """Where μ_r = 0 the sweep skips the rolling law (S stays at its bound 0). The solution
+    must be that of the full law in the limit μ_r → 0: a pile with μ_r = 1e-30 takes the full
+    path everywhere and differs from μ_r = 0 by ~1e-30 relative, far below the 1e-12 here; a
+    sweep that dropped a term of the tangential update or of the measure would differ at O(1)."""
+    runs = {}
+    for mu_r in (0.0, 1e-30):
+        sim = settled_pile(300, 0.8, 1.2, seed=5, mu_s=0.4, mu_r=mu_r, wall_mu_s=0.3,
+                           solver=SolverSettings(tolerance=1e-6, max_sweeps=500))
+        sweeps = [sim.step().sweeps for _ in range(25)]
+        runs[mu_r] = (sim.disks.x.copy(), sim.disks.v.copy(), sim.disks.omega.copy(),
+                      sim.contacts.impulse.copy(), sweeps)
+    x0, v0, w0, imp0, sw0 = runs[0.0]
+    x1, v1, w1, imp1, sw1 = runs[1e-30]
+    assert sw0 == sw1
+    np.testing.assert_allclose(x0, x1, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(v0, v1, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(w0, w1, rtol=0, atol=1e-10)
+    assert np.all(imp0[:, 2] == 0.0) and np.abs(imp1[:, 2]).max() < 1e-20
+    np.testing.assert_allclose(imp0[:, :2], imp1[:, :2], rtol=1e-10, atol=1e-12)
