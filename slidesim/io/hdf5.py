@@ -1,14 +1,18 @@
-"""The result file of ``slidesim run`` (``result.h5``): writer, reader and the output registry.
+"""The result file of ``slidesim run`` (``result.h5``): writer and reader.
 
-Every dataset the writer may create is declared once in :data:`FIELDS` with its units, shape and
-description (STYLE habit 8); the writer copies them into the ``units`` and ``description``
-attributes, and ``docs/outputs.md`` is generated from the same registry
-(:func:`registry_markdown`). Paths with ``{line}`` are repeated for every named line of the
+Every dataset the writer may create is declared once in
+:data:`slidesim.io.result_layout.FIELDS` with its units, shape and description (STYLE habit
+8); the writer copies them into the ``units`` and ``description`` attributes, and
+``docs/outputs.md`` is generated from the same registry (:func:`registry_markdown`,
+``python -m slidesim.io.hdf5``). Paths with ``{line}`` are repeated for every named line of the
 section. The root carries the case file text, the software version and the format version.
 
-Shapes: n = disks at the start of the run (removed disks — erosion — become NaN in later
-frames), f = output frames, s = time steps, c = contacts of all frames together, k = points of
-a section line. Times are seconds since the relaxed state (the start of the triggers).
+Every axis is a named dimension (:data:`DIMENSIONS`): the writer makes ``frames/time`` and
+``series/time`` HDF5 dimension scales, adds the scales ``disk`` (0 … n−1) and ``xy`` (the labels
+x, y) and the netCDF-style dimensions without values (``contact``, ``bond_break`` …) to each
+top-level group, and attaches them, so ``xarray.open_dataset(path, group="frames",
+engine="h5netcdf")`` gives ``position(time, disk, xy)``. :meth:`Result.to_xarray` and
+:meth:`Result.to_dataframe` (:mod:`slidesim.io.result_tables`) do the same from the reader.
 
 The file is written atomically (:mod:`slidesim.io.atomic`), so a reader never sees a
 half-written result. Every dataset carries a ``sha256`` attribute, the digest of its values as
@@ -20,7 +24,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -28,119 +31,21 @@ import numpy as np
 
 from slidesim.errors import InputError
 
-FORMAT_VERSION = 1
-"""Bumped when the layout below changes meaning."""
-
-
-@dataclass(frozen=True)
-class OutputField:
-    """One dataset of the result file: path (``{line}`` per named line), units, shape, text."""
-
-    path: str
-    units: str
-    shape: str
-    description: str
-
-
-FIELDS: tuple[OutputField, ...] = (
-    # ---- static per-disk data
-    OutputField("disks/radius", "m", "(n,)", "Disk radius r."),
-    OutputField("disks/mass", "kg", "(n,)", "Disk mass ρπr² of the 1 m slice."),
-    OutputField("disks/domain", "1", "(n,)", "Domain (layer) index of each disk into "
-                "disks/domain_names."),
-    OutputField("disks/domain_names", "1", "(domains,)", "Names of the domains (layers), in "
-                "section order."),
-    OutputField("disks/reference_position", "m", "(n, 2)", "Centre positions at the relaxed "
-                "state, from which displacements are measured."),
-    # ---- section lines
-    OutputField("section/line_names", "1", "(lines,)", "Names of the section lines."),
-    OutputField("section/line_roles", "1", "(lines,)", "Role of each line (rupture_surface, "
-                "buttress, separation_surface, wall)."),
-    OutputField("section/lines/{line}", "m", "(k, 2)", "Polyline of the named line (x along the "
-                "slide direction, y up)."),
-    # ---- frames
-    OutputField("frames/time", "s", "(f,)", "Time of each output frame since the relaxed state."),
-    OutputField("frames/position", "m", "(f, n, 2)", "Disk centre positions; NaN once removed."),
-    OutputField("frames/rotation", "rad", "(f, n)", "Disk rotations (counter-clockwise)."),
-    OutputField("frames/velocity", "m/s", "(f, n, 2)", "Disk velocities."),
-    OutputField("frames/spin", "rad/s", "(f, n)", "Disk spins (counter-clockwise)."),
-    OutputField("frames/displacement", "m", "(f, n)", "Distance of each disk from its "
-                "reference position."),
-    OutputField("frames/submerged", "1", "(f, n)", "1 where the disk is below the water table "
-                "and still carries buoyancy (displacement below the water table's D_c)."),
-    OutputField("frames/weakened", "1", "(f, n)", "1 where a line's strength for this disk has "
-                "dropped (bond broken or slip past D_c)."),
-    OutputField("frames/water_level", "m", "(f,)", "Water table height at each frame (0 without "
-                "a water table)."),
-    OutputField("frames/contact_offset", "1", "(f + 1,)", "Contacts of frame k are rows "
-                "contact_offset[k]:contact_offset[k+1] of the contact_* datasets."),
-    OutputField("frames/contact_disk", "1", "(c,)", "Disk index i of each contact."),
-    OutputField("frames/contact_other", "1", "(c,)", "Disk index j of a disk–disk contact, −1 "
-                "for a disk–line contact."),
-    OutputField("frames/contact_end", "m", "(c, 2)", "Far end of the contact segment: centre of "
-                "disk j, or the contact point on the line."),
-    OutputField("frames/contact_normal_force", "N", "(c,)", "Effective normal force N/Δt "
-                "(2.46), positive in compression."),
-    OutputField("frames/contact_bonded", "1", "(c,)", "1 where the contact carries an intact "
-                "bond."),
-    # ---- time series per step
-    OutputField("series/time", "s", "(s,)", "Time at the end of each step since the relaxed "
-                "state."),
-    OutputField("series/water_level", "m", "(s,)", "Water table height (0 without a water "
-                "table)."),
-    OutputField("series/kinetic_energy", "J", "(s,)", "Total kinetic energy, translation and "
-                "rotation (per metre of slice)."),
-    OutputField("series/max_velocity", "m/s", "(s,)", "Largest disk speed."),
-    OutputField("series/mean_velocity", "m/s", "(s,)", "Mean disk speed."),
-    OutputField("series/sweeps", "1", "(s,)", "Gauss–Seidel sweeps of the step."),
-    OutputField("series/residual", "1", "(s,)", "Final convergence measure of the step."),
-    OutputField("series/converged", "1", "(s,)", "1 where the solver reached its tolerance."),
-    OutputField("series/max_overlap", "m", "(s,)", "Largest overlap at the end of the step."),
-    OutputField("series/n_contacts", "1", "(s,)", "Contacts in the contact list."),
-    OutputField("series/n_bonds", "1", "(s,)", "Intact bonds."),
-    OutputField("series/n_submerged", "1", "(s,)", "Disks carrying buoyancy."),
-    OutputField("series/n_weakened", "1", "(s,)", "Disks for which a line has weakened."),
-    OutputField("series/work_gravity", "J", "(s,)", "Work of gravity on the disks over the step, "
-                "m g · Δx (energy ledger, slidesim.step.energy)."),
-    OutputField("series/work_loads", "J", "(s,)", "Work of every load (gravity, buoyancy, "
-                "seismic) on the disks over the step."),
-    OutputField("series/work_contacts", "J", "(s,)", "Work of the contact impulses on the disks "
-                "over the step: < 0 dissipated, > 0 created by the solver; ΔKE = work_loads + "
-                "work_contacts."),
-    OutputField("series/lines/{line}/normal_effective", "N", "(s,)", "Effective normal "
-                "resultant N' of the contact forces on the line (compression > 0)."),
-    OutputField("series/lines/{line}/tangential", "N", "(s,)", "Tangential resultant T along the "
-                "line's direction (first point → last)."),
-    OutputField("series/lines/{line}/pore_pressure", "N", "(s,)", "Pore-pressure resultant U on "
-                "the line (0 without a water table)."),
-    OutputField("series/lines/{line}/force", "N", "(s, 2)", "Vector sum of the contact forces of "
-                "the disks on the line."),
+from slidesim.io.result_layout import (  # noqa: F401  (the registry, re-exported)
+    DIMENSIONS,
+    FIELDS,
+    FORMAT_VERSION,
+    ROOT_ATTRS,
+    Dimension,
+    OutputField,
+    dimensions_of,
+    field_for,
+    registry_markdown,
 )
-"""Every dataset of ``result.h5``."""
 
-ROOT_ATTRS: dict[str, str] = {
-    "format": "'slidesim-result'",
-    "format_version": "layout version (FORMAT_VERSION)",
-    "slidesim_version": "version of slidesim that wrote the file",
-    "case_text": "the case file's text as read",
-    "case_path": "absolute path of the case file ('' if built in code)",
-    "description": "one line: what the file is",
-    "dt_s": "time step Δt (s)",
-    "status": "how the run ended: equilibrium, duration, until (interrupted on purpose)",
-    "summary_json": "summary.json as a JSON string",
-}
-"""Attributes of the root group."""
-
-
-def field_for(path: str) -> OutputField:
-    """The registry entry of a concrete dataset path (``series/lines/SR/tangential`` → the
-    ``{line}`` entry)."""
-    parts = path.strip("/").split("/")
-    for f in FIELDS:
-        pattern = f.path.split("/")
-        if len(pattern) == len(parts) and all(p == q or p == "{line}" for p, q in zip(pattern, parts)):
-            return f
-    raise KeyError(f"{path!r} is not in the output registry slidesim.io.hdf5.FIELDS")
+PURE_DIMENSION = "This is a netCDF dimension but not a netCDF variable."
+"""The NAME of a dimension scale without values, as netCDF-4 writes it (h5netcdf reads it as
+a dimension without coordinate)."""
 
 
 class CorruptResultError(InputError):
@@ -199,7 +104,54 @@ def write_result(path: str | Path, datasets: dict[str, Any], attrs: dict[str, An
             ds.attrs["description"] = spec.description
             ds.attrs["shape"] = spec.shape
             ds.attrs["sha256"] = dataset_digest(arr)
+        _attach_dimensions(f, list(datasets))
     return path
+
+
+def _attach_dimensions(f, names: list[str]) -> None:
+    """Make every axis of the datasets ``names`` a named dimension (module docstring); a
+    length that disagrees between two datasets of one dimension is a defect (ValueError)."""
+    import h5py
+
+    scales: dict[str, Any] = {}
+
+    def scale(group: str, name: str, dim, length: int):
+        key = f"{group}/{name}"
+        if key in scales:
+            if scales[key].shape[0] != length:
+                raise ValueError(f"dimension {key}: length {length} here, "
+                                 f"{scales[key].shape[0]} elsewhere")
+            return scales[key]
+        if dim.coordinate == "dataset":
+            ds = f[key]
+            ds.make_scale(name)
+        elif dim.coordinate == "index":
+            values = np.arange(length, dtype=np.int32)
+            ds = f.create_dataset(key, data=values)
+            ds.attrs["units"] = "1"
+            ds.attrs["description"] = f"Index of each {name} (coordinate of dimension {name})."
+            ds.attrs["sha256"] = dataset_digest(values)
+            ds.make_scale(name)
+        elif dim.coordinate == "xy":
+            values = np.array(["x", "y"], dtype=object)
+            ds = f.create_dataset(key, data=values, dtype=h5py.string_dtype("utf-8"))
+            ds.attrs["units"] = "1"
+            ds.attrs["description"] = "Vector components: x along the slide, y up."
+            ds.attrs["sha256"] = dataset_digest(values)
+            ds.make_scale(name)
+        else:
+            ds = f.create_dataset(key, shape=(length,), dtype="f4")
+            ds.make_scale(f"{PURE_DIMENSION}{length:>10d}")
+        scales[key] = ds
+        return ds
+
+    for name in names:
+        group = name.split("/")[0]
+        ds = f[name]
+        for axis, (dim_name, dim) in enumerate(dimensions_of(name)):
+            sc = scale(group, dim_name, dim, ds.shape[axis])
+            if sc.name != ds.name:  # a coordinate is its own dimension
+                ds.dims[axis].attach_scale(sc)
 
 
 class Result:
@@ -222,11 +174,27 @@ class Result:
             self.attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
 
             def visit(name, obj):
-                if isinstance(obj, h5py.Dataset):
+                if isinstance(obj, h5py.Dataset) and not _is_dimension_only(obj):
                     self.data[name] = self._read(name, obj)
                     self.units[name] = obj.attrs.get("units", "")
 
             f.visititems(visit)
+
+    def to_xarray(self, group: str = "frames"):
+        """The datasets of one top-level group (frames, series, disks, section, materials,
+        events) as an ``xarray.Dataset`` with the file's named dimensions and units
+        (:func:`slidesim.io.result_tables.to_xarray`; needs the ``analysis`` extra)."""
+        from slidesim.io.result_tables import to_xarray
+
+        return to_xarray(self, group)
+
+    def to_dataframe(self, table: str = "series"):
+        """One table as a ``pandas.DataFrame`` (:func:`slidesim.io.result_tables.to_dataframe`:
+        series, frames, contacts, bond_breaks, disks, materials, lines; needs the ``analysis``
+        extra)."""
+        from slidesim.io.result_tables import to_dataframe
+
+        return to_dataframe(self, table)
 
     def _read(self, name: str, obj) -> np.ndarray:
         """A dataset's values, checked against the ``sha256`` written with them (files from
@@ -273,81 +241,20 @@ class Result:
         return {k[len(base):]: v for k, v in self.data.items() if k.startswith(base)}
 
 
+def _is_dimension_only(obj) -> bool:
+    """Whether ``obj`` is a dimension the writer added rather than a registered dataset (a
+    pure netCDF dimension, or the ``disk``/``xy`` coordinate scales)."""
+    name = obj.attrs.get("NAME")
+    if isinstance(name, bytes):
+        name = name.decode("ascii", "replace")
+    if obj.attrs.get("CLASS") not in (b"DIMENSION_SCALE", "DIMENSION_SCALE") or name is None:
+        return False
+    return str(name).startswith(PURE_DIMENSION) or obj.name.split("/")[-1] in ("disk", "xy")
+
+
 def read_result(path: str | Path) -> Result:
     """Open a ``result.h5`` (see :class:`Result`)."""
     return Result(path)
-
-
-def registry_markdown() -> str:
-    """The HDF5 layout as Markdown (the body of docs/outputs.md)."""
-    lines = [
-        "# Outputs of `slidesim run`",
-        "",
-        "<!-- generated by `python -m slidesim.io.hdf5 > docs/outputs.md` from",
-        "     slidesim.io.hdf5.FIELDS; tests/io/test_hdf5.py checks that they agree -->",
-        "",
-        "`slidesim run CASE --out DIR` writes:",
-        "",
-        "- `DIR/result.h5`: the result file described below;",
-        "- `DIR/summary.json`: the reported quantities (below);",
-        "- `DIR/figures/`: `boundary_forces.png` (line resultants against time with the four "
-        "phases, thesis fig. 5.11), `snapshots.png` (the slope coloured by layer, submerged and "
-        "weakened disks, fig. 5.10), `deposit_profile.png` (deposit thickness along the section), "
-        "`energy.png` (kinetic energy, speeds and water level);",
-        "- `DIR/vtk/`: `result.pvd` and one `frame_NNNNN.vtu` per output frame (disks as points, "
-        "contacts as lines), plus `section.vtu` (the lines of the section), for ParaView; the "
-        "same files come from `slidesim export-vtk DIR/result.h5 VTKDIR`;",
-        "- `DIR/checkpoint.npz`: the latest checkpoint (`--resume` continues from it), written "
-        "every 10 s of simulated time, on Ctrl-C at the end of the current step, and once more "
-        "at the end of the run, where it stays (the final state; delete it once the run is "
-        "done: 28 MB for quick.yaml, 234 MB for full.yaml). It is data only "
-        "(`slidesim.io.checkpoint`: a NumPy archive of arrays and JSON, read with "
-        "`allow_pickle=False`, never a pickle), with a schema version and a sha256 of its "
-        "content: an empty, truncated, altered or foreign file is refused (exit 2) rather "
-        "than resumed from, and so is the pickled `checkpoint.pkl` of earlier versions. It "
-        "carries the identity of the prepared scene (its cache key) and of the case's content "
-        "(`slidesim.run.case_identity`: the validated case, not its file's text), and "
-        "`--resume` refuses a checkpoint whose identity differs: a changed value refuses, an "
-        "edited comment does not;",
-        "- `DIR/.slidesim.lock`: the folder's lock while a run writes into it (a second run "
-        "into the same `--out` stops at once, exit 2).",
-        "",
-        "Every file is written atomically (a temporary file of a random name in the same "
-        "folder, then renamed: a reader never sees half a file, and no link planted in the "
-        "folder is followed). A folder that holds a run (result.h5, summary.json or a "
-        "checkpoint) is refused unless `--resume` continues it or `--overwrite` replaces it; "
-        "`--overwrite` removes only the files listed above (and the run's figures and VTK "
-        "series), nothing else in the folder. The folder is checked writable before the "
-        "preparation starts.",
-        "",
-        "## result.h5",
-        "",
-        "Every dataset carries the attributes `units` (`1`: dimensionless or a count/flag), "
-        "`description`, `shape` and `sha256`, the digest of its values as written "
-        "(`slidesim.io.hdf5.dataset_digest`); `read_result` and `slidesim export-vtk` "
-        "recompute it and refuse a file whose data changed (exit 2, the dataset named). Shapes: n = disks at the start of the run (removed disks "
-        "become NaN in later frames), f = output frames, s = time steps, c = contacts of all "
-        "frames together, k = points of a line. Times are seconds since the relaxed state, "
-        "which is when the triggers start. `{line}` stands for each named line of the section "
-        "(e.g. SR, BF, SS, HS). Flags are stored as uint8, names as UTF-8 strings.",
-        "",
-        "| dataset | units | shape | description |",
-        "| --- | --- | --- | --- |",
-    ]
-    for f in FIELDS:
-        lines.append(f"| `{f.path}` | {f.units} | {f.shape} | {f.description} |")
-    lines += ["", "Root attributes:", "", "| attribute | meaning |", "| --- | --- |"]
-    for k, v in ROOT_ATTRS.items():
-        lines.append(f"| `{k}` | {v} |")
-    from slidesim.run import SUMMARY_KEYS
-
-    lines += ["", "## summary.json", "", "| key | units | meaning |", "| --- | --- | --- |"]
-    for key, units, text in SUMMARY_KEYS:
-        lines.append(f"| `{key}` | {units} | {text} |")
-    from slidesim.run import CRITERIA_DOC
-
-    lines += ["", CRITERIA_DOC.strip(), ""]
-    return "\n".join(lines)
 
 
 if __name__ == "__main__":  # pragma: no cover
