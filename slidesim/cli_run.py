@@ -127,21 +127,24 @@ def run_command(ctx, case: Path, out: Path | None, resume: bool, overwrite: bool
 def export_vtk_command(ctx, result: Path, directory: Path, every: int, as_json: bool) -> None:
     """Write a ParaView series (DIRECTORY/result.pvd, one .vtu per frame, section.vtu) from
     RESULT.h5."""
-    from slidesim.io.vtk import export_vtk
+    from slidesim.io.paraview_script import SCRIPT_NAME
+    from slidesim.io.vtk import export_vtk_series
 
     if not result.is_file():
         emit_error(as_json, f"bad input: no file {result} (give the result.h5 of `slidesim run`)",
                    EXIT_BAD_INPUT)
     try:
-        pvd = export_vtk(result, directory, every=every)
+        written = export_vtk_series(result, directory, every=every)
     except (OSError, ValueError, KeyError) as exc:
         emit_error(as_json, f"bad input: {result}: {exc}", EXIT_BAD_INPUT)
-    n = len(list(Path(directory).glob("frame_*.vtu")))
+    script = Path(directory) / SCRIPT_NAME
     if as_json:
-        click.echo(json.dumps({"ok": True, "pvd": str(pvd), "frames": n}))
+        click.echo(json.dumps({"ok": True, "pvd": str(written.pvd), "frames": written.frames,
+                               "files": len(written.files), "script": str(script)}))
     else:
-        click.echo(f"wrote {pvd} ({n} frames) and {Path(directory) / 'section.vtu'}; open the .pvd "
-                   "in ParaView")
+        click.echo(f"wrote {written.frames} frames of disks, contacts, bond breaks and water "
+                   f"table ({len(written.files)} files) into {directory}; open them in "
+                   f"ParaView with: pvpython {script} (or File > Open {written.pvd.name})")
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from slidesim.errors import InputError
-from slidesim.io.result_layout import dimensions_of, field_for
+from slidesim.io.result_layout import FIELDS, dimensions_of, field_for
 
 GROUPS = ("frames", "series", "disks", "section", "materials", "events")
 """Top-level groups :func:`to_xarray` accepts."""
@@ -176,7 +176,8 @@ def to_dataframe(res, table: str = "series"):
     elif table in ("materials", "lines"):
         prefix = "materials/" if table == "materials" else "section/line_"
         cols = {}
-        for k in sorted(d):
+        order = [f.path for f in FIELDS if f.path in d]  # the registry's order
+        for k in order:
             if k.startswith(prefix) and "/lines/" not in k:
                 name = k[len(prefix):] if table == "materials" else k[len("section/"):]
                 values = d[k]

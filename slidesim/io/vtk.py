@@ -1,141 +1,230 @@
-"""VTK time series for ParaView from a result file (meshio): ``result.pvd`` + one ``.vtu`` per frame.
+"""ParaView series from a result file: disks, contacts (force chains), bond breaks, water table.
 
-Each ``frame_NNNNN.vtu`` holds the disks present in that frame as points (z = 0) with point data
-``radius`` (m), ``velocity`` (m/s, 3 components, z = 0), ``speed`` (m/s), ``layer`` (domain index),
-``displacement`` (m), ``submerged`` and ``weakened`` (0/1), ``disk_id``; vertex cells for the
-disks and line cells for the contacts carrying a normal force, with cell data
-``normal_force`` (N; 0 on the vertex cells) and ``bonded`` (0/1). Contacts with a line end at
-the contact point on the line, added as extra points (radius 0). ``section.vtu`` holds the
-section's lines as polylines with cell data ``line_index`` (into the field data ``line_names``).
+:func:`export_vtk` writes into one folder, for every exported frame k (time in the .pvd and as
+``TimeValue`` field data):
 
-In ParaView: open ``result.pvd``, apply *Glyph* (sphere or 2D glyph, scale by ``radius``, factor
-2) to see the disks, and colour the lines by ``normal_force``.
+- ``frame_k.vtu`` (series ``result.pvd``): the disks present, as points (z = 0) with vertex
+  cells and point data ``radius`` (m), ``rotation`` (rad, counter-clockwise), ``velocity``
+  (m/s, 3 components), ``speed`` (m/s), ``spin`` (rad/s), ``displacement`` (m, the vector from
+  the reference position, 3 components), ``displacement_distance`` (m), ``layer`` (index into
+  the field data ``layer_names``), ``submerged``, ``weakened`` (0/1) and ``disk_id``; field data
+  ``layer_names``, ``water_level`` (m), ``bonds_broken`` (since the previous exported frame)
+  and ``bonds_broken_total``;
+- ``contacts_k.vtu`` (``contacts.pvd``): one line cell per contact carrying a force or an
+  intact bond, from the centre of disk i to the centre of disk j or the contact point on the
+  line, with cell data ``normal_force`` (N, > 0 compression, < 0 a bond in tension),
+  ``tangential_force`` (N), ``force`` (N, the magnitude), ``bonded`` (0/1), ``on_line`` (0/1),
+  ``disk_id``, ``other_id``, and the same forces as point data for the *Tube* filter;
+- ``bond_breaks_k.vtu`` (``bond_breaks.pvd``): every bond broken up to that time, as points
+  where it broke, with point data ``time`` (s), ``recent`` (1: since the previous exported
+  frame), ``disk_id``, ``other_id`` (−1: a line), ``line`` (index into ``line_names``, −1);
+- ``water_table_k.vtu`` (``water_table.pvd``): the water surface as a poly line (none without
+  a water table), field data ``water_level``.
+
+``section.vtu`` holds the section's named lines as poly lines, cell data ``line_id`` (into the
+field data ``line_names``) and ``role_id`` (into ``line_roles``). ``open_in_paraview.py``
+(:mod:`slidesim.io.paraview_script`) opens all of it with disks as circles scaled by radius.
 """
 
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 from pathlib import Path
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-FRAME_NAME = re.compile(r"frame_\d{5,}\.vtu")
-"""Names of the frame files this module writes (and may remove when stale)."""
+from slidesim.io.vtu import LINE, POLY_LINE, VERTEX, pvd_text, write_vtu
+
+SERIES = {"frame": "result.pvd", "contacts": "contacts.pvd", "bond_breaks": "bond_breaks.pvd",
+          "water_table": "water_table.pvd"}
+"""File prefix of each per-frame series → its .pvd collection."""
+
+FRAME_NAME = re.compile(r"(frame|contacts|bond_breaks|water_table)_\d{5,}\.vtu")
+"""Names of the per-frame files this module writes (and may remove when stale)."""
 
 
-def _frame_mesh(res, k: int):
-    import meshio
+@dataclass(frozen=True)
+class VtkExport:
+    """What :func:`export_vtk_series` wrote: the disks' .pvd, the number of frames in each
+    series, and every file."""
 
+    pvd: Path
+    frames: int
+    files: tuple[Path, ...]
+
+
+def _xyz(xy) -> np.ndarray:
+    xy = np.asarray(xy, float).reshape(-1, 2)
+    return np.column_stack([xy, np.zeros(len(xy))])
+
+
+def _layer_names(res) -> list[str]:
+    return [str(s) for s in res["disks/domain_names"]]
+
+
+def _bond_counts(res, times, k: int, previous: int | None) -> tuple[int, int]:
+    """(bonds broken since frame ``previous``, bonds broken up to frame k)."""
+    if "events/bond_break_time" not in res:
+        return 0, 0
+    tb = res["events/bond_break_time"]
+    total = int(np.count_nonzero(tb <= times[k]))
+    before = 0 if previous is None else int(np.count_nonzero(tb <= times[previous]))
+    return total - before, total
+
+
+def _disks(res, k: int, fields: dict) -> dict:
     pos = res["frames/position"][k]
-    alive = np.all(np.isfinite(pos), axis=1)
-    ids = np.flatnonzero(alive)
-    index_of = np.full(len(pos), -1, np.int64)
-    index_of[ids] = np.arange(len(ids))
-    n = len(ids)
+    ids = np.flatnonzero(np.all(np.isfinite(pos), axis=1))
+    ref = res["disks/reference_position"][ids]
+    point_data = {
+        "radius": res["disks/radius"][ids],
+        "rotation": res["frames/rotation"][k][ids],
+        "velocity": _xyz(res["frames/velocity"][k][ids]),
+        "speed": np.linalg.norm(res["frames/velocity"][k][ids], axis=1),
+        "spin": res["frames/spin"][k][ids],
+        "displacement": _xyz(pos[ids] - ref),
+        "displacement_distance": res["frames/displacement"][k][ids],
+        "layer": res["disks/domain"][ids].astype(np.int32),
+        "submerged": res["frames/submerged"][k][ids].astype(np.uint8),
+        "weakened": res["frames/weakened"][k][ids].astype(np.uint8),
+        "disk_id": ids.astype(np.int32),
+    }
+    return {"points": _xyz(pos[ids]), "cells": [(VERTEX, np.arange(len(ids))[:, None])],
+            "point_data": point_data, "field_data": fields}
+
+
+def _contacts(res, k: int, fields: dict) -> dict:
+    pos = res["frames/position"][k]
     off = res["frames/contact_offset"]
     sl = slice(int(off[k]), int(off[k + 1]))
     ci = res["frames/contact_disk"][sl].astype(np.int64)
     cj = res["frames/contact_other"][sl].astype(np.int64)
     end = res["frames/contact_end"][sl]
-    fn = res["frames/contact_normal_force"][sl]
-    bonded = res["frames/contact_bonded"][sl]
-    ok = index_of[ci] >= 0
-    ok &= (cj < 0) | (index_of[np.maximum(cj, 0)] >= 0)
-    ci, cj, end, fn, bonded = ci[ok], cj[ok], end[ok], fn[ok], bonded[ok]
-    on_line = cj < 0
-    n_extra = int(on_line.sum())
-    points = np.zeros((n + n_extra, 3))
-    points[:n, :2] = pos[ids]
-    points[n:, :2] = end[on_line]
-    second = np.empty(len(ci), np.int64)
-    second[~on_line] = index_of[cj[~on_line]]
-    second[on_line] = n + np.arange(n_extra)
-    lines = np.column_stack([index_of[ci], second])
-
-    def per_point(values, fill=0.0):
-        values = np.asarray(values)
-        out = np.full((n + n_extra,) + values.shape[1:], fill, dtype=float)
-        out[:n] = values[ids]
-        return out
-
-    vel = res["frames/velocity"][k]
-    velocity = np.zeros((n + n_extra, 3))
-    velocity[:n, :2] = vel[ids]
-    point_data = {
-        "radius": per_point(res["disks/radius"]),
-        "velocity": velocity,
-        "speed": np.linalg.norm(velocity, axis=1),
-        "layer": per_point(res["disks/domain"], -1),
-        "displacement": per_point(res["frames/displacement"][k]),
-        "submerged": per_point(res["frames/submerged"][k]),
-        "weakened": per_point(res["frames/weakened"][k]),
-        "disk_id": per_point(np.arange(len(pos)), -1),
-    }
-    cells = [("vertex", np.arange(n, dtype=np.int64)[:, None])]
-    cell_force = [np.zeros(n)]
-    cell_bonded = [np.zeros(n)]
-    if len(lines):
-        cells.append(("line", lines))
-        cell_force.append(np.asarray(fn, float))
-        cell_bonded.append(np.asarray(bonded, float))
-    return meshio.Mesh(points, cells, point_data=point_data,
-                       cell_data={"normal_force": cell_force, "bonded": cell_bonded})
+    fn = res["frames/contact_normal_force"][sl].astype(float)
+    ft = (res["frames/contact_tangential_force"][sl].astype(float)
+          if "frames/contact_tangential_force" in res else np.zeros(len(ci)))
+    bonded = res["frames/contact_bonded"][sl].astype(np.uint8)
+    alive = np.all(np.isfinite(pos), axis=1)
+    ok = alive[ci] & ((cj < 0) | alive[np.maximum(cj, 0)])
+    ci, cj, end, fn, ft, bonded = ci[ok], cj[ok], end[ok], fn[ok], ft[ok], bonded[ok]
+    m = len(ci)
+    points = np.empty((2 * m, 2))
+    points[0::2] = pos[ci]
+    points[1::2] = np.where((cj >= 0)[:, None], pos[np.maximum(cj, 0)], end)
+    magnitude = np.hypot(fn, ft)
+    cell_data = {"normal_force": fn, "tangential_force": ft, "force": magnitude,
+                 "bonded": bonded, "on_line": (cj < 0).astype(np.uint8),
+                 "disk_id": ci.astype(np.int32), "other_id": cj.astype(np.int32)}
+    point_data = {name: np.repeat(cell_data[name], 2) for name in
+                  ("normal_force", "tangential_force", "force", "bonded")}
+    return {"points": _xyz(points), "cells": [(LINE, np.arange(2 * m).reshape(m, 2))],
+            "point_data": point_data, "cell_data": cell_data, "field_data": fields}
 
 
-def _section_mesh(res):
-    import meshio
+def _bond_breaks(res, times, k: int, previous: int | None, fields: dict) -> dict:
+    if "events/bond_break_time" not in res:
+        return {"points": np.zeros((0, 3)), "cells": [], "field_data": fields}
+    tb = res["events/bond_break_time"]
+    sel = np.flatnonzero(tb <= times[k])
+    since = times[previous] if previous is not None else -np.inf
+    point_data = {"time": tb[sel], "recent": (tb[sel] > since).astype(np.uint8),
+                  "disk_id": res["events/bond_break_disk"][sel].astype(np.int32),
+                  "other_id": res["events/bond_break_other"][sel].astype(np.int32),
+                  "line": res["events/bond_break_line"][sel].astype(np.int32)}
+    return {"points": _xyz(res["events/bond_break_position"][sel]),
+            "cells": [(VERTEX, np.arange(len(sel))[:, None])], "point_data": point_data,
+            "field_data": fields}
 
+
+def _water(res, k: int, fields: dict) -> dict:
+    surface = (res["frames/water_table"][k] if "frames/water_table" in res
+               else np.zeros((0, 2)))
+    cells = [(POLY_LINE, [np.arange(len(surface))])] if len(surface) >= 2 else []
+    return {"points": _xyz(surface), "cells": cells, "field_data": fields}
+
+
+def _section(res) -> dict:
     names = res.line_names
-    points, cells, index = [], [], []
+    roles = [str(r) for r in res["section/line_roles"]] if "section/line_roles" in res else []
+    role_names = sorted(set(roles))
+    points, polylines = [], []
     start = 0
-    for li, name in enumerate(names):
+    for name in names:
         pts = np.asarray(res[f"section/lines/{name}"], float)
-        points.append(np.column_stack([pts, np.zeros(len(pts))]))
-        seg = np.column_stack([np.arange(len(pts) - 1), np.arange(1, len(pts))]) + start
-        cells.append(seg)
-        index.append(np.full(len(seg), li, float))
+        points.append(pts)
+        polylines.append(np.arange(start, start + len(pts)))
         start += len(pts)
-    if not points:
-        return meshio.Mesh(np.zeros((0, 3)), [])
-    mesh = meshio.Mesh(np.vstack(points), [("line", np.vstack(cells))],
-                       cell_data={"line_index": [np.concatenate(index)]})
-    return mesh
+    cell_data = {"line_id": np.arange(len(names), dtype=np.int32)}
+    if roles:
+        cell_data["role_id"] = np.array([role_names.index(r) for r in roles], np.int32)
+    field_data = {"line_names": names or [""]}
+    if roles:
+        field_data["line_roles"] = role_names
+    return {"points": _xyz(np.vstack(points) if points else np.zeros((0, 2))),
+            "cells": [(POLY_LINE, polylines)] if polylines else [], "cell_data": cell_data
+            if polylines else {}, "field_data": field_data}
 
 
-def export_vtk(result_path, out_dir, every: int = 1) -> Path:
-    """Write ``out_dir/result.pvd``, ``frame_NNNNN.vtu`` (every ``every``-th frame) and
-    ``section.vtu`` from a ``result.h5``; returns the .pvd path.
+def export_vtk_series(result_path, out_dir, every: int = 1) -> VtkExport:
+    """Write the ParaView series of a ``result.h5`` (module docstring) into ``out_dir``,
+    every ``every``-th frame (and always the last); returns what it wrote.
 
-    Each file is written atomically (:mod:`slidesim.io.atomic`); ``frame_NNNNN.vtu`` files of
-    an earlier export into the same folder that this one does not write are removed, so the
-    folder holds one series.
+    Each file is written atomically (:mod:`slidesim.io.atomic`); per-frame files of an earlier
+    export into the same folder that this one does not write are removed, so the folder holds
+    one series.
     """
-    import meshio
-
     from slidesim.io.atomic import atomic_path, write_text
     from slidesim.io.hdf5 import read_result
+    from slidesim.io.paraview_script import SCRIPT_NAME, paraview_script
 
     res = result_path if hasattr(result_path, "data") else read_result(result_path)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     times = res["frames/time"]
-    entries = []
-    for k in range(0, len(times), max(1, every)):
-        name = f"frame_{k:05d}.vtu"
+    picks = list(range(0, len(times), max(1, every)))
+    if len(times) and picks[-1] != len(times) - 1:
+        picks.append(len(times) - 1)
+    layers = _layer_names(res) or [""]
+    written: list[Path] = []
+    entries: dict[str, list[tuple[float, str]]] = {prefix: [] for prefix in SERIES}
+
+    def write(name: str, mesh: dict) -> None:
         with atomic_path(out / name) as tmp:
-            meshio.write(tmp, _frame_mesh(res, k), file_format="vtu", binary=True)
-        entries.append((float(times[k]), name))
-    written = {name for _, name in entries}
-    for stale in out.glob("frame_*.vtu"):
-        if stale.name not in written and FRAME_NAME.fullmatch(stale.name):
+            write_vtu(tmp, mesh["points"], mesh["cells"], mesh.get("point_data"),
+                      mesh.get("cell_data"), mesh.get("field_data"))
+        written.append(out / name)
+
+    previous = None
+    for k in picks:
+        t = float(times[k])
+        broken, total = _bond_counts(res, times, k, previous)
+        level = float(res["frames/water_level"][k])
+        fields = {"TimeValue": [t], "water_level": [level]}
+        meshes = {"frame": _disks(res, k, {**fields, "layer_names": layers,
+                                           "bonds_broken": [broken],
+                                           "bonds_broken_total": [total]}),
+                  "contacts": _contacts(res, k, fields),
+                  "bond_breaks": _bond_breaks(res, times, k, previous, fields),
+                  "water_table": _water(res, k, fields)}
+        for prefix, mesh in meshes.items():
+            name = f"{prefix}_{k:05d}.vtu"
+            write(name, mesh)
+            entries[prefix].append((t, name))
+        previous = k
+    keep = {p.name for p in written}
+    for stale in out.glob("*.vtu"):
+        if stale.name not in keep and FRAME_NAME.fullmatch(stale.name):
             stale.unlink()
-    with atomic_path(out / "section.vtu") as tmp:
-        meshio.write(tmp, _section_mesh(res), file_format="vtu", binary=True)
-    pvd = out / "result.pvd"
-    body = "\n".join(f'    <DataSet timestep="{t:.9g}" group="" part="0" file={quoteattr(f)}/>'
-                     for t, f in entries)
-    write_text(pvd, '<?xml version="1.0"?>\n'
-               '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">\n'
-               "  <Collection>\n" + body + "\n  </Collection>\n</VTKFile>\n")
-    return pvd
+    write("section.vtu", _section(res))
+    for prefix, pvd_name in SERIES.items():
+        write_text(out / pvd_name, pvd_text(entries[prefix]))
+        written.append(out / pvd_name)
+    write_text(out / SCRIPT_NAME, paraview_script(layers, res.line_names))
+    written.append(out / SCRIPT_NAME)
+    return VtkExport(out / SERIES["frame"], len(picks), tuple(written))
+
+
+def export_vtk(result_path, out_dir, every: int = 1) -> Path:
+    """:func:`export_vtk_series`, returning the disks' ``result.pvd`` path."""
+    return export_vtk_series(result_path, out_dir, every).pvd
