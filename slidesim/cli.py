@@ -18,6 +18,7 @@ from slidesim.cli_check import check_command
 from slidesim.cli_guard import SlidesimGroup, guarded
 from slidesim.cli_init import init_command
 from slidesim.cli_labtests import biaxial_command, shear_command
+from slidesim.cli_plot import plot_command
 from slidesim.cli_prepare import prepare_command
 from slidesim.cli_run import export_vtk_command, run_command
 
@@ -61,7 +62,7 @@ def verify_command(as_json: bool, names: tuple[str, ...]) -> None:
 
 
 for command in (run_command, check_command, prepare_command, biaxial_command, shear_command, export_vtk_command,
-                calibrate_command, sweep_command, bench_command, init_command):
+                calibrate_command, sweep_command, bench_command, init_command, plot_command):
     main.add_command(command)
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,12 +1,20 @@
-"""Figures of a landslide run, read from its ``result.h5`` (Agg PNGs a geologist would look at).
+"""Figures of a landslide run, read from its ``result.h5`` (matplotlib, Agg), for a report.
 
-- ``boundary_forces.png``: the line resultants against time — N'_SR, U_SR, T_SR, N'_BF, T_BF and
-  every other line — over the water level, with the four phases shaded (thesis fig. 5.11);
-- ``snapshots.png``: the slope at a few frames (start, failure, mid-run, end) coloured by layer,
-  with submerged disks and weakened disks marked (fig. 5.10);
-- ``deposit_profile.png``: the initial and final deposit thickness along the section, the
-  final one split by layer of origin;
-- ``energy.png``: kinetic energy, max and mean speed, water level and solver sweeps.
+Each figure is written as PNG at :data:`DPI` dpi and, by default, as PDF (vector; SVG on
+request), atomically (:mod:`slidesim.io.atomic`); forces are per metre of slice (MN/m), times
+in seconds since the relaxed state.
+
+- ``boundary_forces``: the line resultants against time (thesis fig. 5.11): the static phase in
+  panels of its own — the resultants N'_SR, U_SR, N_SR = N'_SR + U_SR, T_SR, N'_BF, and their
+  changes since the start beside μ_SR ΔN'_SR (5.10) and −ΔN'_BF (5.11) — then the whole run
+  with the four phases shaded, its y range set by the 0.5–99.5 % quantiles so that impact
+  peaks (noted, with their maximum) do not flatten the rest, and the water level;
+- ``snapshots``: the slope at the start, at failure, mid-run and at the end (fig. 5.10), disks
+  in their layer's colour, weakened disks marked by a magenta dot on top (the layer colour
+  stays visible), the water table drawn (:mod:`slidesim.io.snapshot_figure`);
+- ``deposit_profile``: initial and final deposit thickness along the section, the final one
+  split by layer of origin;
+- ``energy``: kinetic energy, max and mean speed, water level and solver sweeps.
 """
 
 from __future__ import annotations
@@ -17,6 +25,13 @@ import numpy as np
 
 PHASE_COLOURS = {"static": "#dddddd", "destabilisation": "#ffe9a8", "triggering": "#ffc48a",
                  "propagation": "#f59c9c"}
+DPI = 200
+"""Resolution of the PNGs, dots per inch."""
+FORMATS = ("png", "pdf", "svg")
+"""File formats a figure can be written in."""
+DEFAULT_FORMATS = ("png", "pdf")
+MN = 1e6
+"""N per MN."""
 
 
 def _plt():
@@ -28,17 +43,22 @@ def _plt():
     return plt
 
 
-def _save(fig, path: Path) -> Path:
-    """Write ``fig`` as a PNG atomically (:mod:`slidesim.io.atomic`) and close it."""
+def _save(fig, path: Path, formats=DEFAULT_FORMATS) -> list[Path]:
+    """Write ``fig`` as ``path`` with each suffix of ``formats`` atomically and close it."""
     from slidesim.io.atomic import atomic_path
 
     plt = _plt()
+    written = []
     try:
-        with atomic_path(path) as tmp:
-            fig.savefig(tmp, dpi=110, format="png")
+        for fmt in formats:
+            target = Path(path).with_suffix(f".{fmt}")
+            with atomic_path(target) as tmp:
+                fig.savefig(tmp, dpi=DPI, format=fmt, metadata=None if fmt != "pdf" else
+                            {"Creator": "slidesim"})
+            written.append(target)
     finally:
         plt.close(fig)
-    return path
+    return written
 
 
 def _fmt(value, spec: str, unit: str = "") -> str:
@@ -48,125 +68,193 @@ def _fmt(value, spec: str, unit: str = "") -> str:
     return f"{value:{spec}}{unit}"
 
 
-def _shade_phases(ax, phases: dict, t_end: float) -> None:
+def _shade_phases(ax, phases: dict, t_end: float, label: bool = True) -> None:
     order = ["static", "destabilisation", "triggering", "propagation"]
     starts = [(name, phases.get(name)) for name in order if phases.get(name) is not None]
     for k, (name, t0) in enumerate(starts):
         t1 = starts[k + 1][1] if k + 1 < len(starts) else t_end
-        ax.axvspan(t0, t1, color=PHASE_COLOURS[name], alpha=0.5, lw=0, label=name)
+        ax.axvspan(t0, t1, color=PHASE_COLOURS[name], alpha=0.5, lw=0,
+                   label=name if label else None)
 
 
-def boundary_forces(res, path: Path) -> Path:
+def static_window(res) -> tuple[float, float]:
+    """(start, end) s of the static phase: from its start to the start of destabilisation,
+    else to failure, else the whole run."""
+    t = res["series/time"]
+    phases = res.summary.get("phases") or {}
+    t0 = phases.get("static") or (float(t[0]) if len(t) else 0.0)
+    for key in ("destabilisation", "triggering"):
+        if phases.get(key) is not None:
+            return float(t0), float(phases[key])
+    return float(t0), float(t[-1]) if len(t) else 1.0
+
+
+def _roles(res) -> dict[str, str]:
+    return dict(zip(res.line_names, [str(r) for r in res["section/line_roles"]]))
+
+
+def _line_by_role(res, role: str) -> str | None:
+    return next((n for n, r in _roles(res).items() if r == role), None)
+
+
+SMOOTHING_S = 1.0
+"""Window of the moving average drawn over the per-step resultants of the whole run, s
+(at most a fiftieth of the run)."""
+
+_COLOURS = {("N'", "sr"): "tab:blue", ("T", "sr"): "tab:red", ("U", "sr"): "tab:cyan",
+            ("N'", "bf"): "tab:green", ("T", "bf"): "tab:olive", ("U", "bf"): "tab:gray"}
+_OTHER_COLOURS = ("tab:pink", "tab:purple", "tab:brown", "tab:orange")
+
+
+def _series_colour(sym: str, name: str | None, sr: str | None, bf: str | None) -> str:
+    """One colour per quantity, the same in every panel."""
+    which = "sr" if name == sr else "bf" if name == bf else None
+    if which is not None:
+        return _COLOURS[(sym, which)]
+    return _OTHER_COLOURS[sum(map(ord, name or "")) % len(_OTHER_COLOURS)]  # stable
+
+
+def _moving_average(y: np.ndarray, n: int) -> np.ndarray:
+    """Trailing moving average over n samples (the first ones over what there is)."""
+    if n <= 1 or len(y) < 2:
+        return np.asarray(y, float)
+    c = np.cumsum(np.concatenate([[0.0], np.asarray(y, float)]))
+    k = np.arange(1, len(y) + 1)
+    lo = np.maximum(k - n, 0)
+    return (c[k] - c[lo]) / (k - lo)
+
+
+def _name_phases(ax, phases: dict, t_end: float) -> None:
+    """The phase names at the top of their shaded spans."""
+    import matplotlib.transforms as mtransforms
+
+    order = ["static", "destabilisation", "triggering", "propagation"]
+    starts = [(n, phases.get(n)) for n in order if phases.get(n) is not None]
+    trans = mtransforms.blended_transform_factory(ax.transData, ax.transAxes)
+    for k, (name, t0) in enumerate(starts):
+        t1 = starts[k + 1][1] if k + 1 < len(starts) else t_end
+        narrow = (t1 - t0) < 0.08 * t_end
+        ax.text(t0 if narrow else 0.5 * (t0 + t1), 0.9 if not narrow else 0.55, name,
+                transform=trans, fontsize=7, ha="left" if narrow else "center",
+                rotation=90 if narrow else 0, color="0.25")
+
+
+def _robust_limits(values: list[np.ndarray]) -> tuple[float, float, float]:
+    """(low, high, largest |value|): the 0.5–99.5 % quantiles of all values, widened by 10 %."""
+    allv = np.concatenate([v[np.isfinite(v)] for v in values]) if values else np.zeros(1)
+    lo, hi = np.percentile(allv, [0.5, 99.5])
+    pad = 0.1 * max(hi - lo, 1e-9)
+    return float(min(lo - pad, 0.0)), float(hi + pad), float(np.max(np.abs(allv)))
+
+
+def boundary_forces(res, path: Path, formats=DEFAULT_FORMATS) -> list[Path]:
+    """Thesis fig. 5.11 (module docstring)."""
     plt = _plt()
     t = res["series/time"]
     summary = res.summary
     phases = summary.get("phases") or {}
-    names = res.line_names
-    roles = dict(zip(names, [str(r) for r in res["section/line_roles"]]))
-    fig, (ax, axw) = plt.subplots(2, 1, figsize=(10, 7), sharex=True,
-                                  gridspec_kw={"height_ratios": [3, 1]})
+    sr, bf = _line_by_role(res, "rupture_surface"), _line_by_role(res, "buttress")
+    mu = dict(zip(res.line_names, res["section/line_mu_s"])) if "section/line_mu_s" in res else {}
+    fig = plt.figure(figsize=(11, 10), layout="constrained")
+    grid = fig.add_gridspec(3, 2, height_ratios=[1.25, 1.6, 0.7])
+    ax_s, ax_d = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1])
+    ax = fig.add_subplot(grid[1, :])
+    axw = fig.add_subplot(grid[2, :], sharex=ax)
+    t0, t1 = static_window(res)
+    win = (t >= t0) & (t <= t1)
+    colours = {"N'": _series_colour("N'", sr, sr, bf), "U": _series_colour("U", sr, sr, bf),
+               "N": "0.35", "T": _series_colour("T", sr, sr, bf),
+               "N'_BF": _series_colour("N'", bf, sr, bf)}
+    series = {name: res.line_series(name) for name in res.line_names}
+    if sr is not None and np.count_nonzero(win) >= 3:
+        s = series[sr]
+        tw = t[win]
+        n_eff, u, tan = (s[k][win] / MN for k in ("normal_effective", "pore_pressure",
+                                                   "tangential"))
+        ax_s.plot(tw, n_eff + u, color=colours["N"], ls="--", label=f"N_{sr} = N'_{sr} + U_{sr}")
+        ax_s.plot(tw, n_eff, color=colours["N'"], label=f"N'_{sr}")
+        ax_s.plot(tw, u, color=colours["U"], label=f"U_{sr}")
+        ax_s.plot(tw, tan, color=colours["T"], label=f"T_{sr}")
+        m = mu.get(sr)
+        ax_d.plot(tw, tan - tan[0], color=colours["T"], label=f"ΔT_{sr}")
+        if m is not None and np.isfinite(m):
+            ax_d.plot(tw, m * (n_eff - n_eff[0]), color=colours["N'"], ls="--",
+                      label=f"μ_{sr} ΔN'_{sr} (5.10), μ = {m:.2g}")
+        if bf is not None:
+            nb = series[bf]["normal_effective"][win] / MN
+            ax_s.plot(tw, nb, color=colours["N'_BF"], label=f"N'_{bf}")
+            ax_d.plot(tw, -(nb - nb[0]), color=colours["N'_BF"], ls=":",
+                      label=f"−ΔN'_{bf} (5.11)")
+        h = res["series/water_level"][win]
+        ax_s.set_title(f"Static phase, {t0:.0f}–{t1:.0f} s (water level {h[0]:.1f} → "
+                       f"{h[-1]:.1f} m): resultants", fontsize=9)
+        ax_d.set_title("Static phase: changes since its start", fontsize=9)
+    else:
+        for a in (ax_s, ax_d):
+            a.text(0.5, 0.5, "no static phase in this run" if sr is not None else
+                   "no rupture surface in this section", transform=a.transAxes, ha="center",
+                   fontsize=9, color="0.3")
+            a.set_xticks([])
+            a.set_yticks([])
+    for a, ylabel in ((ax_s, "resultant (MN/m)"), (ax_d, "change (MN/m)")):
+        a.set(xlabel="time (s)", ylabel=ylabel)
+        a.grid(alpha=0.3)
+        if a.lines:
+            a.legend(fontsize=7, loc="best")
     if len(t):
-        _shade_phases(ax, phases, float(t[-1]))
-    step = max(1, len(t) // 4000)
-    for name in names:
-        s = res.line_series(name)
-        if roles.get(name) == "wall" and not np.any(np.abs(s["normal_effective"]) > 0):
+        _shade_phases(ax, phases, float(t[-1]), label=False)
+        _shade_phases(axw, phases, float(t[-1]), label=False)
+        _name_phases(ax, phases, float(t[-1]))
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    span = float(t[-1] - t[0]) if len(t) > 1 else 1.0
+    smoothing = min(SMOOTHING_S, span / 50)  # a short run keeps its shape
+    window = max(1, int(round(smoothing / dt)))
+    step = max(1, len(t) // 6000)
+    plotted = []
+    for name in res.line_names:
+        s = series[name]
+        role = _roles(res).get(name)
+        if not np.any(np.abs(s["normal_effective"]) > 0) and role in ("wall", None):
             continue
-        ax.plot(t[::step], s["normal_effective"][::step] / 1e6, label=f"N'_{name}")
-        ax.plot(t[::step], s["tangential"][::step] / 1e6, ls="--", label=f"T_{name}")
-        if np.any(s["pore_pressure"] != 0):
-            ax.plot(t[::step], s["pore_pressure"][::step] / 1e6, ls=":", label=f"U_{name}")
-    ax.set_ylabel("resultant (MN per m of slice)")
-    ax.set_title("Boundary forces (cf. thesis fig. 5.11); shaded: static, destabilisation, "
-                 "triggering, propagation", fontsize=9)
-    ax.legend(fontsize=7, ncol=4, loc="best")
+        keys = (("normal_effective", "-", "N'"), ("tangential", "--", "T"),
+                ("pore_pressure", ":", "U")) if name in (sr, bf) else (
+                (("normal_effective", "-", "N'"),))
+        for key, ls, sym in keys:
+            y = s[key] / MN
+            if sym == "U" and not np.any(y != 0):
+                continue
+            colour = _series_colour(sym, name, sr, bf)
+            ax.plot(t[::step], y[::step], color=colour, lw=0.4, alpha=0.35)
+            ax.plot(t, _moving_average(y, window), color=colour, ls=ls, lw=1.3,
+                    label=f"{sym}_{name}")
+            plotted.append(y)
+    lo, hi, peak = _robust_limits(plotted)
+    ax.set_ylim(lo, hi)
+    if peak > hi:
+        ax.text(0.01, 0.97, f"peaks up to {peak:,.0f} MN/m are off the scale (axis: the "
+                "0.5–99.5 % range); thin: every step, thick: "
+                f"{smoothing:.2g} s moving average", transform=ax.transAxes, fontsize=7,
+                va="top")
+    ax.set_ylabel("resultant (MN/m)")
+    ax.set_title("Whole run, phases shaded (cf. thesis fig. 5.11)", fontsize=9)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
     ax.grid(alpha=0.3)
+    ax.tick_params(labelbottom=False)
     axw.plot(t, res["series/water_level"], color="tab:blue")
-    hc = summary.get("critical_water_height_m")
-    if hc is not None and summary.get("critical_time_s") is not None:
-        axw.axvline(summary["critical_time_s"], color="k", lw=0.8)
-        axw.annotate(f"failure: h_w = {_fmt(hc, '.1f', ' m')}", (summary["critical_time_s"], hc),
-                     fontsize=8)
+    hc, tc = summary.get("critical_water_height_m"), summary.get("critical_time_s")
+    if hc is not None and tc is not None:
+        for a in (ax, axw):
+            a.axvline(tc, color="k", lw=0.8)
+        axw.annotate(f" failure: h_w = {_fmt(hc, '.1f', ' m')}", (tc, hc), fontsize=8,
+                     va="bottom")
     axw.set(xlabel="time since the relaxed state (s)", ylabel="water level (m)")
     axw.grid(alpha=0.3)
-    fig.tight_layout()
-    return _save(fig, path)
+    fig.suptitle("Forces on the rupture surface and the frontal buttress (per metre of slice)",
+                 fontsize=11)
+    return _save(fig, path, formats)
 
 
-def _snapshot_frames(res) -> list[int]:
-    times = res["frames/time"]
-    n = len(times)
-    if n <= 4:
-        return list(range(n))
-    picks = [0]
-    tc = res.summary.get("critical_time_s")
-    if tc is not None:
-        picks.append(int(np.searchsorted(times, tc)))
-    picks += [n // 2, n - 1]
-    out = []
-    for p in picks:
-        p = min(max(p, 0), n - 1)
-        if p not in out:
-            out.append(p)
-    return sorted(out)
-
-
-def _draw_disks(ax, x, r, colours, edge=None):
-    from matplotlib.collections import EllipseCollection
-
-    alive = np.all(np.isfinite(x), axis=1)
-    col = EllipseCollection(2 * r[alive], 2 * r[alive], np.zeros(alive.sum()), units="xy",
-                            offsets=x[alive], offset_transform=ax.transData,
-                            facecolors=np.asarray(colours)[alive],
-                            edgecolors=edge[alive] if edge is not None else "none",
-                            linewidths=0.3)
-    ax.add_collection(col)
-
-
-def snapshots(res, path: Path) -> Path:
-    plt = _plt()
-    frames = _snapshot_frames(res)
-    r = res["disks/radius"]
-    domain = res["disks/domain"]
-    cmap = plt.get_cmap("tab10")
-    layer_colour = np.array([cmap(int(d) % 10) if d >= 0 else (0.5, 0.5, 0.5, 1) for d in domain])
-    fig, axes = plt.subplots(len(frames), 1, figsize=(12, 2.6 * len(frames) + 0.6), squeeze=False)
-    all_x = res["frames/position"]
-    finite = all_x[np.isfinite(all_x).all(axis=2)]
-    lines = {name: res[f"section/lines/{name}"] for name in res.line_names}
-    pts = np.vstack(list(lines.values()) + ([finite] if len(finite) else []))
-    xlim = (pts[:, 0].min() - 20, pts[:, 0].max() + 20)
-    ylim = (pts[:, 1].min() - 20, pts[:, 1].max() + 20)
-    for ax, k in zip(axes[:, 0], frames):
-        x = all_x[k]
-        colours = layer_colour.copy()
-        sub = res["frames/submerged"][k].astype(bool)
-        weak = res["frames/weakened"][k].astype(bool)
-        colours[sub] = 0.55 * colours[sub] + 0.45 * np.array([0.1, 0.3, 1.0, 1.0])
-        edge = np.array([(0.8, 0.0, 0.0, 1.0) if w else (0, 0, 0, 0) for w in weak])
-        _draw_disks(ax, x, r, colours, edge)
-        for name, p in lines.items():
-            ax.plot(p[:, 0], p[:, 1], color="k", lw=1)
-            ax.annotate(name, p[len(p) // 2], fontsize=7)
-        t = res["frames/time"][k]
-        h = res["frames/water_level"][k]
-        ax.set_title(f"t = {t:.1f} s, water level {h:.1f} m — {int(sub.sum())} submerged "
-                     f"(blue tint), {int(weak.sum())} weakened (red edge)", fontsize=8)
-        ax.set_xlim(*xlim)
-        ax.set_ylim(*ylim)
-        ax.set_aspect("equal")
-        ax.tick_params(labelsize=7)
-    names = [str(s) for s in res["disks/domain_names"]]
-    handles = [plt.Line2D([], [], ls="", marker="o", color=cmap(i % 10), label=n)
-               for i, n in enumerate(names)]
-    axes[0, 0].legend(handles=handles, fontsize=7, ncol=len(names), loc="upper right")
-    axes[-1, 0].set_xlabel("x (m, along the slide direction)")
-    fig.suptitle("Snapshots coloured by layer (cf. thesis fig. 5.10)", fontsize=10)
-    fig.tight_layout()
-    return _save(fig, path)
-
-
-def deposit_profile(res, path: Path) -> Path:
+def deposit_profile(res, path: Path, formats=DEFAULT_FORMATS) -> list[Path]:
     from slidesim.analysis.runout import thickness_profile
 
     plt = _plt()
@@ -197,10 +285,10 @@ def deposit_profile(res, path: Path) -> Path:
     ax2.legend(fontsize=7, ncol=len(names))
     ax2.grid(alpha=0.3)
     fig.tight_layout()
-    return _save(fig, path)
+    return _save(fig, path, formats)
 
 
-def energy(res, path: Path) -> Path:
+def energy(res, path: Path, formats=DEFAULT_FORMATS) -> list[Path]:
     plt = _plt()
     t = res["series/time"]
     fig, axes = plt.subplots(3, 1, figsize=(10, 7), sharex=True)
@@ -220,17 +308,36 @@ def energy(res, path: Path) -> Path:
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    return _save(fig, path)
+    return _save(fig, path, formats)
 
 
-def make_figures(result, out_dir) -> list[Path]:
-    """Write the four figures of a run into ``out_dir``; returns their paths."""
+
+
+def _snapshots(res, path: Path, formats=DEFAULT_FORMATS) -> list[Path]:
+    from slidesim.io.snapshot_figure import snapshots
+
+    return snapshots(res, path, formats)
+
+
+FIGURES = {"boundary_forces": boundary_forces, "snapshots": _snapshots,
+           "deposit_profile": deposit_profile, "energy": energy}
+"""Name → function of every figure (the names of ``slidesim plot --only``)."""
+
+
+def make_figures(result, out_dir, only=None, formats=DEFAULT_FORMATS) -> list[Path]:
+    """Write the figures of a run (``only``: some of :data:`FIGURES`, default all) into
+    ``out_dir`` in ``formats``; returns their paths, PNGs first."""
     from slidesim.io.hdf5 import read_result
 
     res = result if hasattr(result, "data") else read_result(result)
+    names = list(FIGURES) if not only else list(only)
+    unknown = [n for n in names if n not in FIGURES]
+    bad = [f for f in formats if f not in FORMATS]
+    if unknown or bad or not formats:
+        raise ValueError(f"unknown figure(s) {', '.join(unknown)} or format(s) "
+                         f"{', '.join(bad) or '(none)'}: choose from {', '.join(FIGURES)} "
+                         f"and {', '.join(FORMATS)}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    return [boundary_forces(res, out / "boundary_forces.png"),
-            snapshots(res, out / "snapshots.png"),
-            deposit_profile(res, out / "deposit_profile.png"),
-            energy(res, out / "energy.png")]
+    paths = [p for name in names for p in FIGURES[name](res, out / f"{name}.png", formats)]
+    return sorted(paths, key=lambda p: (p.suffix != ".png", names.index(p.stem)))
