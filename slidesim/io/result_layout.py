@@ -246,12 +246,19 @@ def registry_markdown() -> str:
         "",
         "- `DIR/result.h5`: the result file described below;",
         "- `DIR/summary.json`: the reported quantities (below);",
-        "- `DIR/figures/`: `boundary_forces.png` (line resultants against time with the four "
-        "phases, thesis fig. 5.11), `snapshots.png` (the slope coloured by layer, submerged and "
-        "weakened disks, fig. 5.10), `deposit_profile.png` (deposit thickness along the section), "
-        "`energy.png` (kinetic energy, speeds and water level);",
-        "- `DIR/vtk/`: `result.pvd` and one `frame_NNNNN.vtu` per output frame (disks as points, "
-        "contacts as lines), plus `section.vtu` (the lines of the section), for ParaView; the "
+        "- `DIR/figures/`: each as PNG (200 dpi) and PDF: `boundary_forces` (thesis fig. 5.11: "
+        "the static phase in panels of its own, resultants and their changes beside "
+        "μ_SR ΔN'_SR (5.10) and −ΔN'_BF (5.11), then the whole run with the four phases "
+        "shaded on a 0.5–99.5 % scale, and the water level), `snapshots` (fig. 5.10: the "
+        "slope at four frames, disks in their layer's colour, weakened disks marked by a "
+        "magenta dot, the water table, a detail at the toe), `deposit_profile` (deposit "
+        "thickness along the section) and `energy` (kinetic energy, speeds, water level); "
+        "`slidesim plot DIR/result.h5 [--only NAME,…] [--format png,pdf,svg] [--out FOLDER]` "
+        "redraws them;",
+        "- `DIR/vtk/`: ParaView series (docs/paraview.md): `result.pvd` (the disks, "
+        "`frame_NNNNN.vtu`), `contacts.pvd` (line cells with normal and tangential force and "
+        "bonded flag), `bond_breaks.pvd` (where bonds broke, up to each frame), "
+        "`water_table.pvd`, `section.vtu` (the named lines) and `open_in_paraview.py`; the "
         "same files come from `slidesim export-vtk DIR/result.h5 VTKDIR`;",
         "- `DIR/checkpoint.npz`: the latest checkpoint (`--resume` continues from it), written "
         "every 10 s of simulated time, on Ctrl-C at the end of the current step, and once more "
@@ -283,7 +290,8 @@ def registry_markdown() -> str:
         "(`slidesim.io.hdf5.dataset_digest`); `read_result` and `slidesim export-vtk` "
         "recompute it and refuse a file whose data changed (exit 2, the dataset named). Shapes: n = disks at the start of the run (removed disks "
         "become NaN in later frames), f = output frames, s = time steps, c = contacts of all "
-        "frames together, k = points of a line. Times are seconds since the relaxed state, "
+        "frames together, k = points of a line, w = points of the water surface, b = bond "
+        "breaks, p = pairs of groups. Times are seconds since the relaxed state, "
         "which is when the triggers start. `{line}` stands for each named line of the section "
         "(e.g. SR, BF, SS, HS). Flags are stored as uint8, names as UTF-8 strings.",
         "",
@@ -292,6 +300,20 @@ def registry_markdown() -> str:
     ]
     for f in FIELDS:
         lines.append(f"| `{f.path}` | {f.units} | {f.shape} | {f.description} |")
+    lines += ["", "### Dimensions", "",
+              "Every axis is a named dimension (an HDF5 dimension scale in the dataset's "
+              "top-level group), so `xarray.open_dataset(path, group=\"frames\", "
+              "engine=\"h5netcdf\")` gives `position(time, disk, xy)` with `time` as its "
+              "coordinate; `read_result(path).to_xarray(\"frames\")` and "
+              "`.to_dataframe(\"series\")` (also frames, contacts, bond_breaks, disks, "
+              "materials, lines) do the same from the reader (`pip install "
+              "\"slidesim[analysis]\"`).", "",
+              "| symbol | dimension | meaning | coordinate |", "| --- | --- | --- | --- |"]
+    coordinate = {"dataset": "frames/time or series/time (s)", "index": "0 … n−1",
+                  "xy": "`x`, `y`", "": "none"}
+    for d in DIMENSIONS:
+        lines.append(f"| {d.symbol} | `{d.name}` | {d.description} | "
+                     f"{coordinate[d.coordinate]} |")
     lines += ["", "Root attributes:", "", "| attribute | meaning |", "| --- | --- |"]
     for k, v in ROOT_ATTRS.items():
         lines.append(f"| `{k}` | {v} |")

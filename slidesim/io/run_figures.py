@@ -82,7 +82,9 @@ def static_window(res) -> tuple[float, float]:
     else to failure, else the whole run."""
     t = res["series/time"]
     phases = res.summary.get("phases") or {}
-    t0 = phases.get("static") or (float(t[0]) if len(t) else 0.0)
+    t0 = phases.get("static")
+    if t0 is None:
+        t0 = float(t[0]) if len(t) else 0.0
     for key in ("destabilisation", "triggering"):
         if phases.get(key) is not None:
             return float(t0), float(phases[key])
@@ -322,6 +324,11 @@ def _snapshots(res, path: Path, formats=DEFAULT_FORMATS) -> list[Path]:
 FIGURES = {"boundary_forces": boundary_forces, "snapshots": _snapshots,
            "deposit_profile": deposit_profile, "energy": energy}
 """Name → function of every figure (the names of ``slidesim plot --only``)."""
+
+
+def figure_files() -> tuple[str, ...]:
+    """Every file name :func:`make_figures` may write (each figure in each format)."""
+    return tuple(f"{name}.{fmt}" for name in FIGURES for fmt in FORMATS)
 
 
 def make_figures(result, out_dir, only=None, formats=DEFAULT_FORMATS) -> list[Path]:

@@ -40,6 +40,9 @@ SERIES = {"frame": "result.pvd", "contacts": "contacts.pvd", "bond_breaks": "bon
           "water_table": "water_table.pvd"}
 """File prefix of each per-frame series → its .pvd collection."""
 
+FIXED_FILES = (*SERIES.values(), "section.vtu", "open_in_paraview.py")
+"""The export's files that are not per frame (the per-frame ones match :data:`FRAME_NAME`)."""
+
 FRAME_NAME = re.compile(r"(frame|contacts|bond_breaks|water_table)_\d{5,}\.vtu")
 """Names of the per-frame files this module writes (and may remove when stale)."""
 

@@ -49,11 +49,18 @@ def test_boundary_forces_gives_the_static_phase_its_own_scale(tiny_result, monke
     from slidesim.io import run_figures
     from slidesim.io.hdf5 import read_result
 
+    import json
+
     res = read_result(tiny_result.result_path)
+    # the tiny slab fails at once: give it a static phase of 0.15 s to draw
+    summary = {**res.summary, "phases": {"static": 0.0, "destabilisation": 0.15,
+                                         "triggering": 0.2, "propagation": 0.25}}
+    res.attrs["summary_json"] = json.dumps(summary)
     axes, texts = _texts_and_axes(
         monkeypatch, lambda: run_figures.boundary_forces(res, tiny_result.out_dir / "x.png"))
     static, changes, whole, water = axes[:4]
     t0, t1 = run_figures.static_window(res)
+    assert (t0, t1) == (0.0, 0.15)
     for ax in (static, changes):
         xs = np.concatenate([line.get_xdata() for line in ax.get_lines()])
         assert xs.min() >= t0 and xs.max() <= t1
