@@ -303,6 +303,8 @@ def test_a_folder_holding_a_run_is_refused_unless_overwrite(tmp_path):
     from slidesim.errors import InputError
 
     run_scene(tiny_scene(duration=0.02), tmp_path, vtk=True, progress=False, figures=False)
+    assert (tmp_path / "vtk" / "open_in_paraview.py").is_file()
+    assert any((tmp_path / "vtk").glob("contacts_*.vtu"))
     stale = tmp_path / "vtk" / "frame_00042.vtu"
     stale.write_text("a frame of an older, longer run")
     mine = tmp_path / "notes.txt"
@@ -313,6 +315,8 @@ def test_a_folder_holding_a_run_is_refused_unless_overwrite(tmp_path):
     run_scene(tiny_scene(duration=0.02), tmp_path, vtk=False, progress=False, figures=False,
               overwrite=True)
     assert not stale.exists() and not (tmp_path / "vtk" / "result.pvd").exists()
+    vtk_left = sorted(p.name for p in (tmp_path / "vtk").iterdir())
+    assert vtk_left == ["my_view.pvsm"], vtk_left  # every series and the script removed
     assert mine.read_text() == "the user's own file"
     assert (tmp_path / "vtk" / "my_view.pvsm").is_file()
     assert json.loads((tmp_path / "summary.json").read_text())["n_steps"] == 10

@@ -31,10 +31,6 @@ LOCK_NAME = ".slidesim.lock"
 
 RUN_FILES = ("result.h5", "summary.json", "checkpoint.npz", "checkpoint.pkl")
 """Files of a run at the top of its output folder (checkpoint.pkl: the old, pickled format)."""
-RUN_FIGURES = ("boundary_forces.png", "snapshots.png", "deposit_profile.png", "energy.png")
-"""The run's figures, in ``figures/`` (slidesim.io.run_figures)."""
-VTK_FILES = ("result.pvd", "section.vtu")
-"""The VTK series' fixed names, in ``vtk/`` beside its ``frame_NNNNN.vtu`` files."""
 
 
 def _reason(exc: OSError) -> str:
@@ -112,14 +108,15 @@ def run_files(folder: str | Path) -> list[Path]:
     """The files of a slidesim run in ``folder`` (see the module docstring), existing ones."""
     folder = Path(folder)
     found = [folder / name for name in RUN_FILES if (folder / name).is_file()]
-    found += [folder / "figures" / name for name in RUN_FIGURES
+    from slidesim.io.run_figures import figure_files  # every figure in every format
+    from slidesim.io.vtk import FIXED_FILES, FRAME_NAME  # every series, its frames, the script
+
+    found += [folder / "figures" / name for name in figure_files()
               if (folder / "figures" / name).is_file()]
     vtk = folder / "vtk"
     if (vtk / "result.pvd").is_file():  # a series of the run, not a user's own vtk/ folder
-        from slidesim.io.vtk import FRAME_NAME
-
-        found += [vtk / name for name in VTK_FILES if (vtk / name).is_file()]
-        found += sorted(p for p in vtk.glob("frame_*.vtu") if FRAME_NAME.fullmatch(p.name))
+        found += [vtk / name for name in FIXED_FILES if (vtk / name).is_file()]
+        found += sorted(p for p in vtk.glob("*.vtu") if FRAME_NAME.fullmatch(p.name))
     return found
 
 
