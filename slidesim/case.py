@@ -355,6 +355,22 @@ class TriggersSpec(_Strict):
 # --------------------------------------------------------------------------------------------
 
 
+class AdaptiveStepSpec(_Strict):
+    """Adaptive Δt of the run (docs/engine.md, "Adaptive time steps"): solver.dt_s is the
+    shortest step; steps lengthen up to dt_max_s while no disk would move more than
+    displacement_fraction of the smallest radius in one step."""
+
+    dt_max_s: Number = Field(
+        gt=0, description="Longest step (s), ≥ solver.dt_s and ≤ the stability bound "
+        "0.05·sqrt(r_min/g) (and the accelerogram's sampling interval)."
+    )
+    displacement_fraction: Number = Field(
+        default=0.05, gt=0, le=0.5,
+        description="κ of the displacement bound v_max·Δt ≤ κ·r_min (dimensionless); the "
+        "θ-scheme's overlap per impact is then at most (1 − θ)·κ·r_min.",
+    )
+
+
 class SolverSpec(_Strict):
     """Moreau–Jean time stepping and the nonlinear Gauss–Seidel solver (SPEC §2)."""
 
@@ -409,6 +425,11 @@ class SolverSpec(_Strict):
         description="Anderson extrapolation of the Gauss–Seidel sweeps (either Gauss–Seidel "
         "method; same laws, measure and stopping rule): none or anderson "
         "(docs/engine.md, \"Solvers\").",
+    )
+    adaptive: AdaptiveStepSpec | None = Field(
+        default=None,
+        description="Adaptive time steps during the run (null: every step is dt_s); the "
+        "preparation always steps dt_s.",
     )
 
 
@@ -1378,6 +1399,14 @@ def _check_solver_run(case: Case, problems: list[Problem]) -> None:
             f"Δt ≤ 0.05·sqrt(r_min/g) = {dt_max:.3g} s",
             f"set solver.dt_s ≤ {dt_max:.3g}",
         ))
+    adaptive = case.solver.adaptive
+    if adaptive is not None and not dt <= adaptive.dt_max_s <= dt_max:
+        problems.append(Problem(
+            "solver.adaptive.dt_max_s",
+            f"{adaptive.dt_max_s:g} s must lie between solver.dt_s ({dt:g} s) and the "
+            f"stability bound 0.05·sqrt(r_min/g) = {dt_max:.3g} s (r_min = {r_min:g} m)",
+            f"set dt_max_s between {dt:g} and {dt_max:.3g}",
+        ))
     if case.solver.method == "mprgp" and case.solver.convergence != "max_velocity_change":
         problems.append(Problem(
             "solver.method",
@@ -1509,7 +1538,9 @@ def case_cache_key(case: Case, part: str = "relaxed") -> str:
         relaxation = dict(resolved["run"]["preparation"]["relaxation"])
         relaxation.pop("allow_unrelaxed")  # what the run does with the scene, not how it is made
         content["relaxation"] = relaxation
-        content["solver"] = resolved["solver"]
+        solver = dict(resolved["solver"])
+        solver.pop("adaptive")  # the run's steps: the preparation always steps dt_s
+        content["solver"] = solver
         content["lines"] = resolved["lines"]
         content["interactions"] = resolved["interactions"]
     return canonical_sha256(content)

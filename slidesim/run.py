@@ -271,8 +271,6 @@ def _run_claimed(scene: RunScene, out: Path, saved: dict | None, until: float | 
                                                       steps_done), scene.identity())
 
     _install_removal_tracking(sim, recorder)
-    dt = sim.dt
-    half = 0.5 * dt
     status = None
     bar = _progress_bar(settings, t_rel(), progress)
     wall_start = time.perf_counter()
@@ -290,7 +288,7 @@ def _run_claimed(scene: RunScene, out: Path, saved: dict | None, until: float | 
                 steps_done += 1
                 submerged, weakened = _masks(scene)
                 recorder.record_step(scene, stats, t_rel(), submerged, weakened)
-                if t_rel() >= next_frame * settings.output_interval_s - half:
+                if t_rel() >= next_frame * settings.output_interval_s - 0.5 * sim.dt:
                     recorder.record_frame(scene, t_rel(), submerged, weakened)
                     next_frame += 1
                 if settings.checkpoint_every and steps_done % settings.checkpoint_every == 0:
@@ -316,7 +314,7 @@ def _run_claimed(scene: RunScene, out: Path, saved: dict | None, until: float | 
     wall = wall_before + time.perf_counter() - wall_start
     if error is None:
         write_checkpoint(wall)  # before the closing frame, so a resumed run records the same frames
-    if recorder.frames["time"][-1] < t_rel() - half:
+    if recorder.frames["time"][-1] < t_rel() - 0.5 * sim.dt:
         submerged, weakened = _masks(scene)
         recorder.record_frame(scene, t_rel(), submerged, weakened)
     if scene.preparation.get("relaxed") is False and status != "diverged":
@@ -558,6 +556,7 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
     if not prepared.relaxation.reached and not allow_unrelaxed:
         raise RelaxationFailedError(relaxation_failure(prepared.relaxation))
     sim = prepared.sim
+    sim.time_step_control = time_step_control(case)
     triggers = install_triggers(case, sim)
     water = triggers["water"]
     pore_pressure = None
@@ -606,6 +605,24 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
         case_identity=case_hash,
     )
     return scene
+
+
+def time_step_control(case):
+    """The run's :class:`~slidesim.time_step.AdaptiveTimeStep` from ``solver.adaptive`` (None:
+    fixed Δt); its longest step is capped by the accelerogram's sampling interval."""
+    spec = case.solver.adaptive
+    if spec is None:
+        return None
+    from slidesim.time_step import AdaptiveTimeStep
+
+    dt_max = spec.dt_max_s
+    if case.triggers.seismic is not None:
+        from slidesim.loads.seismic import read_accelerogram
+
+        record_t = read_accelerogram(case.path_of(case.triggers.seismic.accelerogram))[:, 0]
+        if len(record_t) > 1:
+            dt_max = max(case.solver.dt_s, min(dt_max, float(np.min(np.diff(record_t)))))
+    return AdaptiveTimeStep(case.solver.dt_s, dt_max, spec.displacement_fraction)
 
 
 def relaxation_failure(relaxation) -> str:

@@ -130,6 +130,47 @@ def _moving_average(y: np.ndarray, n: int) -> np.ndarray:
     return np.convolve(pad, kernel, mode="valid")
 
 
+def _uniform(t: np.ndarray) -> bool:
+    """Whether the samples are evenly spaced (a fixed Δt; an adaptive one is not)."""
+    d = np.diff(np.asarray(t, float))
+    return len(d) == 0 or bool(np.allclose(d, d[0], rtol=1e-6, atol=0.0))
+
+
+def _smooth(t: np.ndarray, y: np.ndarray, window_s: float, dt: float) -> np.ndarray:
+    """Trailing mean of ``y`` over ``window_s`` seconds: over round(window_s/dt) samples when
+    the steps are even (a fixed Δt), over the samples of (t − window_s, t] otherwise, the
+    first sample standing in for the times before the start, as with even steps."""
+    y = np.asarray(y, float)
+    if _uniform(t):
+        return _moving_average(y, max(1, int(round(window_s / dt))))
+    t = np.asarray(t, float)
+    csum = np.concatenate([[0.0], np.cumsum(y)])
+    start = np.searchsorted(t, t - window_s, side="right")
+    count = np.arange(1, len(t) + 1) - start
+    mean = (csum[1:] - csum[start]) / np.maximum(count, 1)
+    # before the first sample: y[0] stands in for the part of the window before t[0]
+    w_pad = np.clip(t[0] - (t - window_s), 0.0, None) / window_s
+    return w_pad * y[0] + (1.0 - w_pad) * mean
+
+
+def _window(t: np.ndarray, i: int, window_s: float, dt: float, forward: bool) -> slice:
+    """The samples of the ``window_s`` after (``forward``) or up to sample ``i``."""
+    if _uniform(t):
+        w = max(1, int(round(window_s / dt)))
+        return slice(i, min(len(t), i + w)) if forward else slice(max(0, i - w + 1), i + 1)
+    if forward:
+        return slice(i, max(i + 1, int(np.searchsorted(t, t[i] + window_s, side="left"))))
+    return slice(min(i, int(np.searchsorted(t, t[i] - window_s, side="right"))), i + 1)
+
+
+def _longer_than(t: np.ndarray, k: int, seconds: float, dt: float) -> bool:
+    """Whether the samples from ``k`` on span more than ``seconds`` (counted in steps of
+    ``dt`` when the steps are even)."""
+    if _uniform(t):
+        return len(t) - k > max(1, int(round(0.5 * seconds / dt))) * 2
+    return float(t[-1] - t[k]) > seconds
+
+
 def _last_rise_before(smooth: np.ndarray, threshold: float, end: int) -> int | None:
     """Index where ``smooth`` last rose above ``threshold`` before index ``end`` (it stays
     above from there to ``end``), or None if it is not above at ``end``."""
@@ -155,7 +196,7 @@ def phase_times(time_s: np.ndarray, mean_velocity: np.ndarray, dt: float) -> dic
                                     "propagation": None}
     if len(time_s) == 0:
         return out
-    smooth = _moving_average(np.asarray(mean_velocity, float), max(1, int(round(SMOOTHING_S / dt))))
+    smooth = _smooth(time_s, mean_velocity, SMOOTHING_S, dt)
     fast = np.flatnonzero(smooth > PROPAGATION_SPEED_M_S)
     if len(fast):
         i_prop = int(fast[0])
@@ -188,8 +229,7 @@ def static_phase_check(data: dict[str, np.ndarray], lines: dict[str, tuple[str, 
         return None
     # start: the first quiet moment (smoothed mean speed below the destabilisation threshold)
     # once the rise has begun, so that a settling transient at the trigger start is skipped
-    w = max(1, int(round(SMOOTHING_S / dt)))
-    smooth = _moving_average(np.asarray(data["series/mean_velocity"], float), w)
+    smooth = _smooth(t, data["series/mean_velocity"], SMOOTHING_S, dt)
     quiet = np.flatnonzero((smooth < DESTABILISATION_SPEED_M_S) & (level > 0))
     i0 = int(quiet[0]) if len(quiet) else 0
     end_t = phases.get("destabilisation") or phases.get("triggering") or float(t[-1])
@@ -198,7 +238,7 @@ def static_phase_check(data: dict[str, np.ndarray], lines: dict[str, tuple[str, 
     i1 = min(max(i1, i0 + 1), len(t) - 1)
 
     def avg(y, i, forward):
-        sl = slice(i, min(len(y), i + w)) if forward else slice(max(0, i - w + 1), i + 1)
+        sl = _window(t, i, SMOOTHING_S, dt, forward)
         return float(np.mean(y[sl], axis=0)) if np.ndim(y) == 1 else np.mean(y[sl], axis=0)
 
     T = data[f"series/lines/{sr}/tangential"]
@@ -214,7 +254,7 @@ def static_phase_check(data: dict[str, np.ndarray], lines: dict[str, tuple[str, 
     if mu_sr is not None and dN != 0:
         out["ratio_dT_over_mu_dN"] = dT / (mu_sr * dN)
     if mu_sr is not None:
-        out.update(_sr_mobilisation(T, N, level, mu_sr, i0, i1, w))
+        out.update(_sr_mobilisation(T, N, level, mu_sr, i0, i1, t, dt))
     if bf is not None:
         d = _down_dip(lines[sr][1])
         F = data[f"series/lines/{bf}/force"]
@@ -238,7 +278,7 @@ MOBILISED = 0.99
 """SR counts as at its friction limit once T_SR / (μ_SR N'_SR) reaches this fraction."""
 
 
-def _sr_mobilisation(T, N, level, mu_sr, i0, i1, w) -> dict[str, Any]:
+def _sr_mobilisation(T, N, level, mu_sr, i0, i1, t, dt) -> dict[str, Any]:
     """How much of SR's friction is used over the static window, T/(μ N') (smoothed), and the
     least-squares slope dT/dN' (over μ) once SR is at its limit: ΔT = μ ΔN' holds only for the
     contacts at their Coulomb bound, and a prepared slab may start with spare friction."""
@@ -246,12 +286,13 @@ def _sr_mobilisation(T, N, level, mu_sr, i0, i1, w) -> dict[str, Any]:
     N = np.asarray(N[i0:i1 + 1], float)
     if len(T) < 2 or not np.all(N > 0):
         return {}
-    used = _moving_average(T / (mu_sr * N), w)
+    t = np.asarray(t[i0:i1 + 1], float)
+    used = _smooth(t, T / (mu_sr * N), SMOOTHING_S, dt)
     out: dict[str, Any] = {"mobilisation_start": float(used[0]),
                            "mobilisation_min": float(used.min()),
                            "mobilisation_max": float(used.max())}
     at_limit = np.flatnonzero(used >= MOBILISED)
-    if len(at_limit) and len(T) - at_limit[0] > 2 * w:
+    if len(at_limit) and _longer_than(t, int(at_limit[0]), 2 * SMOOTHING_S, dt):
         k = int(at_limit[0])
         slope = np.polyfit(N[k:], T[k:], 1)[0]
         out["mobilised_from_water_level_m"] = float(level[i0 + k])
@@ -362,9 +403,8 @@ def _le_comparison(scene, data, phases, dt) -> dict | None:
     t_fail = phases.get("triggering")
     if sr is not None and bf is not None and t_fail is not None and len(t):
         thrust = data[f"series/lines/{bf}/force"] @ _down_dip(scene.lines[sr][1])
-        w = max(1, int(round(SMOOTHING_S / dt)))
         before = int(np.searchsorted(t, t_fail)) + 1
-        toe = float(np.max(_moving_average(thrust[:before], w)))
+        toe = float(np.max(_smooth(t[:before], thrust[:before], SMOOTHING_S, dt)))
     try:
         return dem_comparison(geometry, strengths, nu[0], toe, nu[1])
     except Exception as exc:  # a comparison, never a reason to fail the run

@@ -223,6 +223,8 @@ class Simulation:
         self.periodic_x = None if periodic_x is None else (float(periodic_x[0]), float(periodic_x[1]))
         self.alert_distance = alert_distance
         self.max_velocity = float(max_velocity)
+        self.time_step_control = None
+        """:class:`slidesim.time_step.AdaptiveTimeStep` or None (fixed ``dt``)."""
         self.table = InteractionTable(default_interaction)
         self.disks = Disks.empty()
         self.lines = LineBodies()
@@ -432,6 +434,7 @@ class Simulation:
                 out[f"{owner}.{name}"] = np.array(getattr(obj, name), copy=True)
         out["clock"] = np.array([self.t, self.n_steps, self.nonconverged_steps,
                                  self.contact_updates], float)
+        out["dt"] = np.array([self.dt])  # changes from step to step with an adaptive Δt
         return out
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
@@ -444,3 +447,5 @@ class Simulation:
         t, n_steps, nonconv, updates = state["clock"]
         self.t, self.n_steps = float(t), int(n_steps)
         self.nonconverged_steps, self.contact_updates = int(nonconv), int(updates)
+        if "dt" in state:
+            self.dt = float(state["dt"][0])

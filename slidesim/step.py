@@ -1,7 +1,7 @@
 """One NSCD time step as a readable list of named phases (SPEC §2).
 
-    drive_lines → detect_contacts → free_velocity → solve_contacts → energy → integrate
-    → break_bonds → record
+    [choose Δt] → drive_lines → detect_contacts → free_velocity → solve_contacts → energy
+    → integrate → break_bonds → record
 
 Each phase is a small function of the :class:`~slidesim.simulation.Simulation`; the numba
 kernels they call live in :mod:`slidesim.engine`. To change the order or add a phase, edit
@@ -14,6 +14,7 @@ import numpy as np
 
 from slidesim.engine import bonds as bond_kernels
 from slidesim.engine import integrate as integrate_kernels
+from slidesim import time_step
 from slidesim.engine import anderson, coloured_gs, mprgp, nlgs
 from slidesim.errors import SolverDivergedError, SolverNotConvergedError
 from slidesim.state import DISK_DISK, DISK_LINE, Bonds, Contacts
@@ -31,6 +32,7 @@ STATE_FIELDS = {
 
 def step(sim):
     """Advance ``sim`` by one step of Δt and return its :class:`StepStats`."""
+    time_step.apply(sim)  # adaptive Δt (slidesim.time_step), when the simulation has one
     line_v_minus = drive_lines(sim)
     detect_contacts(sim)
     v_free, omega_free, line_v_free = free_velocity(sim)
