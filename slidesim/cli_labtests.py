@@ -65,7 +65,7 @@ def _pm(value, ci, scale=1.0, spec=".1f") -> str:
 @guarded()
 def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, strain_max,
                     tolerance, max_sweeps, membrane, out_dir, as_json):
-    """Biaxial test series → φ*_P, φ*_R, c, A*, ψ with curves and Mohr circles (SPEC §5)."""
+    """Biaxial test series → φ*_P, φ*_R, c, A*, ψ with curves and Mohr circles (docs/labtests.md)."""
     from pathlib import Path
 
     from slidesim.io.atomic import write_text
@@ -168,7 +168,7 @@ def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, st
 @guarded()
 def shear_command(mu_s, mu_r, pressure, n_disks, gamma_max, seed, dt, tolerance, out_dir, as_json):
     """Periodic simple shear → μ*_c, ν, ν', partial friction coefficients, k, anisotropy, force
-    PDFs (SPEC §5)."""
+    PDFs (docs/labtests.md)."""
     from slidesim.labtests.sample import make_sample
     from slidesim.labtests.shear import ShearSettings, run_shear, write_outputs
 

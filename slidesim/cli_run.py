@@ -29,7 +29,9 @@ def _resume_hint(kwargs) -> str:
 
 
 def _default_out(case: Path) -> Path:
-    return Path("runs") / case.parent.name if case.stem in ("quick", "full") else Path("runs") / case.stem
+    """runs/<case folder>-<case name>: every case file of a folder (quick, full...) its own."""
+    folder = case.resolve().parent.name
+    return Path("runs") / (f"{folder}-{case.stem}" if folder else case.stem)
 
 
 def _print_summary(s: dict, out: Path) -> None:
@@ -77,7 +79,7 @@ def _print_summary(s: dict, out: Path) -> None:
 @click.command("run")
 @click.argument("case", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), default=None,
-              help="Output directory (default runs/<case folder>).")
+              help="Output directory (default runs/<case folder>-<case name>).")
 @click.option("--resume", is_flag=True, help="Continue from DIR/checkpoint.npz.")
 @click.option("--overwrite", is_flag=True,
               help="Replace the run already in --out (its result, summary, checkpoint, figures "

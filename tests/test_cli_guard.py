@@ -146,3 +146,26 @@ def test_help_does_not_load_the_engine():
            "'dask') if m in sys.modules))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_help_texts_name_only_files_in_the_repository():
+    """Help texts point to docs/ pages that exist, not to the team's SPEC or INTERFACES."""
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    for name, command in main.commands.items():
+        text = CliRunner().invoke(main, [name, "--help"]).output
+        assert "SPEC §" not in text and "INTERFACES" not in text, name
+        for page in re.findall(r"docs/[\w./-]+\.md", text):
+            assert (root / page).is_file(), (name, page)
+
+
+def test_each_case_file_has_its_own_default_output_folder():
+    from pathlib import Path
+
+    from slidesim.cli_run import _default_out
+
+    quick = _default_out(Path("cases/jiufengershan/quick.yaml"))
+    full = _default_out(Path("cases/jiufengershan/full.yaml"))
+    assert quick != full and quick == Path("runs/jiufengershan-quick")
