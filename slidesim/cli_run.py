@@ -45,12 +45,7 @@ def _print_summary(s: dict, out: Path) -> None:
                f"{', from cache' if s.get('prepared_from_cache') else ''})")
     le = s.get("limit_equilibrium") or {}
     click.echo(f"  critical water height: DEM {fmt(s.get('critical_water_height_m'), ' m', '.1f')}"
-               f", limit equilibrium {fmt(s.get('critical_water_height_le_m'), ' m', '.1f')}"
-               + (f" (with the DEM's toe capacity "
-                  f"{fmt(le.get('toe_capacity_dem_n') and le['toe_capacity_dem_n'] / 1e6, ' MN', '.0f')}: "
-                  f"{fmt(le.get('critical_water_height_dem_toe_m'), ' m', '.1f')}; the model's toe "
-                  f"{fmt(le.get('toe_capacity_model_n') and le['toe_capacity_model_n'] / 1e6, ' MN', '.0f')})"
-                  if le.get("toe_capacity_dem_n") else ""))
+               f"; limit equilibrium {_le_text(s, le, fmt)}")
     eb = s.get("energy_balance") or {}
     if eb:
         click.echo(f"  energy: gravity released {fmt(eb.get('gravity_work_j'), ' J')}, dissipated "
@@ -74,6 +69,24 @@ def _print_summary(s: dict, out: Path) -> None:
                    f"then dT/dN'/μ = {fmt(sp.get('ratio_slope_dT_dN_over_mu_mobilised'))}")
     click.echo(f"  result: {out / 'result.h5'}; summary: {out / 'summary.json'}")
     click.echo(f"  figures: {out / 'figures'}" + (f"; VTK: {s['vtk']}" if s.get("vtk") else ""))
+
+
+def _le_text(s: dict, le: dict, fmt) -> str:
+    """The limit-equilibrium estimates, each with the toe capacity it assumes, and why a
+    near-zero one is near zero (docs/loads.md, "Limit equilibrium")."""
+    h_model = s.get("critical_water_height_le_m")
+    model_toe = le.get("toe_capacity_model_n")
+    text = f"{fmt(h_model, ' m', '.1f')}"
+    if model_toe:
+        text += f" with the model's toe ({model_toe / 1e6:.0f} MN)"
+        if h_model is not None and h_model < 0.5:
+            text += ", which barely holds the dry slab"
+    if le.get("toe_capacity_dem_n"):
+        text += (f", {fmt(le.get('critical_water_height_dem_toe_m'), ' m', '.1f')} with the "
+                 f"DEM's measured toe ({le['toe_capacity_dem_n'] / 1e6:.0f} MN)")
+    if le.get("error"):
+        text += f" (not computed: {le['error']})"
+    return text
 
 
 @click.command("run")

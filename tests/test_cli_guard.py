@@ -169,3 +169,17 @@ def test_each_case_file_has_its_own_default_output_folder():
     quick = _default_out(Path("cases/jiufengershan/quick.yaml"))
     full = _default_out(Path("cases/jiufengershan/full.yaml"))
     assert quick != full and quick == Path("runs/jiufengershan-quick")
+
+
+def test_a_near_zero_limit_equilibrium_height_is_explained():
+    from slidesim.cli_run import _le_text
+
+    def fmt(v, unit="", spec=".3g"):
+        return "—" if v is None else f"{v:{spec}}{unit}"
+
+    le = {"toe_capacity_model_n": 95e6, "toe_capacity_dem_n": 183e6,
+          "critical_water_height_dem_toe_m": 22.5}
+    text = _le_text({"critical_water_height_le_m": 0.03}, le, fmt)
+    assert "0.0 m with the model's toe (95 MN), which barely holds the dry slab" in text
+    assert "22.5 m with the DEM's measured toe (183 MN)" in text
+    assert "barely" not in _le_text({"critical_water_height_le_m": 12.0}, le, fmt)

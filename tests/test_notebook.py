@@ -23,3 +23,17 @@ def test_notebook_executes(monkeypatch):
                       for o in c.get("outputs", []))
     assert "critical water height, DEM" in outputs
     assert "disks," in outputs
+    images = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", [])
+              if "image/png" in o.get("data", {})]
+    assert len(images) >= 2  # fig. 5.11 inline (no Agg backend) and the run's snapshots
+
+
+def test_committed_notebook_shows_the_quick_case():
+    """The notebook is committed with the outputs of the bundled quick case, figures included."""
+    nbformat = pytest.importorskip("nbformat", reason="nbformat is not installed")
+    nb = nbformat.read(NOTEBOOK, as_version=4)
+    code = [c for c in nb.cells if c.cell_type == "code"]
+    assert all(c.get("outputs") for c in code), "a code cell was committed without its output"
+    text = "".join(o.get("text", "") for c in code for o in c["outputs"])
+    assert "1953 disks" in text or "1 953 disks" in text  # the quick case, not the stand-in
+    assert any("image/png" in o.get("data", {}) for c in code for o in c["outputs"])
