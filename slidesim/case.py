@@ -1369,7 +1369,9 @@ def _check_erosion_reach(case: Case, problems: list[Problem]) -> None:
                                 f"of line '{er.line}' ({line.length:.6g} m long): the window "
                                 "would remove nothing", f"give start_m < {line.length:.6g} m"))
         return
-    thickness = max(m.grains.d_max_m for m in case.materials.values())  # as the run builds it
+    from slidesim.loads.erosion import case_thickness
+
+    thickness = case_thickness(case)  # the band the run's window erodes
     swept = shapely.buffer(ops.substring(line, er.start_m, line.length), thickness,
                            single_sided=True)
     domains = shapely.union_all([d.polygon for d in case._cross_section.domains])

@@ -129,8 +129,8 @@ def guarded(interrupt_hint=None):
                 code, message = _classify(exc)
                 if code == EXIT_INTERNAL and os.environ.get(DEBUG_ENV):
                     raise
-                extra = {"errors": _case_problems(exc)} if _case_problems(exc) else {}
-                emit_error(as_json, message, code, **extra)
+                problems = _case_problems(exc)
+                emit_error(as_json, message, code, **({"errors": problems} if problems else {}))
 
         return wrapper
 

@@ -501,10 +501,10 @@ def install_triggers(case, sim) -> dict:
 
         sim.add_load(SeismicLoad.from_case(case, start_time=start))
     if tr.erosion is not None:
-        from slidesim.loads.erosion import ErosionWindow
+        from slidesim.loads.erosion import ErosionWindow, case_thickness
 
-        d_max = max(m.grains.d_max_m for m in case.materials.values())
-        out["erosion"] = ErosionWindow.from_case(case, thickness=d_max, start_time=start)
+        out["erosion"] = ErosionWindow.from_case(case, thickness=case_thickness(case),
+                                                 start_time=start)
     return out
 
 

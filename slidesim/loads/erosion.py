@@ -40,6 +40,12 @@ def line_coordinates(points: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, np
     return s, o
 
 
+def case_thickness(case) -> float:
+    """The band a case's erosion window reaches from its line (m): the largest grain diameter,
+    so that it erodes the grains that touch the line (the case has no thickness field)."""
+    return max(m.grains.d_max_m for m in case.materials.values())
+
+
 class ErosionWindow:
     """A window moving along a line that removes the disks whose centres enter it.
 
