@@ -15,7 +15,7 @@ import numpy as np
 from slidesim.engine import bonds as bond_kernels
 from slidesim.engine import integrate as integrate_kernels
 from slidesim import time_step
-from slidesim.engine import anderson, coloured_gs, mprgp, nlgs
+from slidesim.engine import anderson, gauss_seidel, mprgp, nlgs
 from slidesim.errors import SolverDivergedError, SolverNotConvergedError
 from slidesim.state import DISK_DISK, DISK_LINE, Bonds, Contacts
 
@@ -176,11 +176,8 @@ def solve_contacts(sim, v_free, omega_free, line_v_free, line_v_minus):
                                    nlgs.MEASURES[settings.measure], settings.symmetric,
                                    settings.relaxation)
         coloured = settings.method == "coloured_gauss_seidel"
-        if settings.acceleration == "anderson":
-            sweeps, residual, converged = anderson.solve(problems, bodies, params, coloured)
-        else:
-            sweeps_with = coloured_gs.solve if coloured else nlgs.solve
-            sweeps, residual, converged = sweeps_with(problems, bodies, params)
+        solve = anderson.solve if settings.acceleration == "anderson" else gauss_seidel.solve
+        sweeps, residual, converged = solve(problems, bodies, params, coloured)
     sim.contact_updates += sweeps * int(problems.active.sum())
     if not converged and settings.on_nonconvergence == "raise":
         raise SolverNotConvergedError(

@@ -25,8 +25,11 @@ import numpy as np
 from numba import njit
 
 from slidesim.engine import coloured_gs
+from slidesim.engine.contact_rows import IMP_N, OMEGA, VX, VY, pack, unpack
 from slidesim.engine.delassus import incidence, scatter
-from slidesim.engine.nlgs import sweep_measure, sweep_over
+from slidesim.engine.gauss_seidel import converged_after, sweep_groups
+from slidesim.engine.nlgs import sweep_measure
+from slidesim.state import DISK_DISK
 
 DEPTH = 5
 """m, the sweeps combined by one extrapolation."""
@@ -38,16 +41,18 @@ many sweeps (near the solution a flickering active set can stall the extrapolati
 
 
 @njit(cache=True)
-def _flat(impulse, slots, scale, out):
+def _flat(contact, slots, scale, out):
+    """The scaled impulses (N, T, S) of the contact rows ``slots`` into ``out``."""
     for s in range(slots.shape[0]):
         c = slots[s]
         for k in range(3):
-            out[3 * s + k] = impulse[c, k] * scale[3 * s + k]
+            out[3 * s + k] = contact[c, IMP_N + k] * scale[3 * s + k]
 
 
 @njit(cache=True)
-def _project_and_store(x, slots, scale, p, imp):
-    """Impulses from the scaled x, projected on the laws' bounds, into p.impulse and imp."""
+def _project_and_store(x, slots, scale, p, contact, imp):
+    """Impulses from the scaled x, projected on the laws' bounds, into the contact rows and
+    imp."""
     for s in range(slots.shape[0]):
         c = slots[s]
         na = p.tensile[c]
@@ -57,9 +62,9 @@ def _project_and_store(x, slots, scale, p, imp):
         s_max = p.mu_r[c] * p.roll_length[c] * bound
         t_ = min(max(x[3 * s + 1] / scale[3 * s + 1], -t_max), t_max)
         r_ = min(max(x[3 * s + 2] / scale[3 * s + 2], -s_max), s_max)
-        p.impulse[c, 0] = n_
-        p.impulse[c, 1] = t_
-        p.impulse[c, 2] = r_
+        contact[c, IMP_N] = n_
+        contact[c, IMP_N + 1] = t_
+        contact[c, IMP_N + 2] = r_
         imp[s, 0] = n_
         imp[s, 1] = t_
         imp[s, 2] = r_
@@ -68,7 +73,7 @@ def _project_and_store(x, slots, scale, p, imp):
 @njit(cache=True)
 def solve(p, b, params, coloured):
     """Anderson-accelerated sweeps (serial, or coloured if ``coloured``) until the sweep's
-    measure < tolerance or max_sweeps; as :func:`slidesim.engine.nlgs.solve` (velocities
+    measure < tolerance or max_sweeps; as :func:`slidesim.engine.gauss_seidel.solve` (velocities
     warm-started on entry, v⁺ on return). Returns (sweeps, final measure, converged)."""
     slots = np.flatnonzero(p.active)
     m = slots.shape[0]
@@ -97,16 +102,8 @@ def solve(p, b, params, coloured):
         scale[3 * s] = np.sqrt(p.inv_mn[c])
         scale[3 * s + 1] = np.sqrt(p.inv_mt[c])
         scale[3 * s + 2] = np.sqrt(p.inv_mr[c])
-    if coloured:
-        order, colour_ptr = coloured_gs.colour_contacts(p.i, p.j, p.kind, p.active, b.seg_body,
-                                                        b.line_inv_mass, n_disks)
-        offsets = coloured_gs.block_offsets(colour_ptr)
-        partial = np.zeros((max(offsets[-1], 1), 4))
-    else:
-        order = np.arange(p.i.shape[0])  # contact order, as the serial sweep
-        colour_ptr = np.zeros(2, np.int64)
-        offsets = np.zeros(2, np.int64)
-        partial = np.zeros((1, 4))
+    order, colour_ptr, offsets, partial = sweep_groups(p, b, coloured)
+    rows = pack(p, b, DISK_DISK)
     x = np.empty(size)
     xg = np.empty(size)
     f = np.empty(size)
@@ -122,26 +119,21 @@ def solve(p, b, params, coloured):
     best_measure = np.inf
     since_best = 0
     accelerate = True
-    _flat(p.impulse, slots, scale, x)
+    _flat(rows.contact, slots, scale, x)
     sweeps = 0
     measure = 0.0
     converged = False
     previous_sum_n = 0.0
     while sweeps < params.max_sweeps:
         backward = params.symmetric and (sweeps % 2 == 1)
-        if coloured:
-            change, total, sum_n, du_max = coloured_gs.sweep(order, colour_ptr, offsets, p, b,
-                                                             backward, params.relaxation,
-                                                             partial)
-        else:
-            change, total, sum_n, du_max = sweep_over(order, 0, order.shape[0], p, b,
-                                                     backward, params.relaxation)
+        change, total, sum_n, du_max = coloured_gs.sweep(order, colour_ptr, offsets, rows,
+                                                         backward, params.relaxation, partial)
         sweeps += 1
         measure, previous_sum_n = sweep_measure(params.measure, change, total, sum_n, du_max,
                                                 previous_sum_n)
         if np.isnan(measure):
             break
-        if measure < params.tolerance and sweeps >= params.min_sweeps:
+        if converged_after(params, sweeps, measure):
             converged = True
             break
         if measure < best_measure:
@@ -153,7 +145,7 @@ def solve(p, b, params, coloured):
             accelerate = False  # stalled (the active set flickers): plain sweeps from here
         if not accelerate:
             continue
-        _flat(p.impulse, slots, scale, xg)
+        _flat(rows.contact, slots, scale, xg)
         norm = 0.0
         for q in range(size):
             f[q] = xg[q] - x[q]
@@ -203,15 +195,17 @@ def solve(p, b, params, coloured):
             ga = gamma[a]
             for q in range(size):
                 x[q] -= d_g[a, q] * ga
-        _project_and_store(x, slots, scale, p, imp)
-        _flat(p.impulse, slots, scale, x)  # the projected point is where the next sweep starts
+        _project_and_store(x, slots, scale, p, rows.contact, imp)
+        _flat(rows.contact, slots, scale, x)  # the projected point is where the next sweep starts
         scatter(imp, slots, p.i, p.j, p.kind, p.normal, b.seg_body, b.inv_mass,
                  b.inv_inertia, b.r, b.line_inv_mass, ptr, ent, dv, dw, dlv)
+        body = rows.body
         for d in range(n_disks):
-            b.v[d, 0] = v_free[d, 0] + dv[d, 0]
-            b.v[d, 1] = v_free[d, 1] + dv[d, 1]
-            b.omega[d] = w_free[d] + dw[d]
+            body[d, VX] = v_free[d, 0] + dv[d, 0]
+            body[d, VY] = v_free[d, 1] + dv[d, 1]
+            body[d, OMEGA] = w_free[d] + dw[d]
         for line in range(n_lines):
             b.line_v[line, 0] = lv_free[line, 0] + dlv[line, 0]
             b.line_v[line, 1] = lv_free[line, 1] + dlv[line, 1]
+    unpack(rows, p, b)
     return sweeps, measure, converged

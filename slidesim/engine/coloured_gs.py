@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from slidesim.engine.nlgs import sweep_measure, sweep_over
+from slidesim.engine.nlgs import sweep_range
 from slidesim.state import DISK_DISK
 
 MAX_COLOURS = 63
@@ -80,12 +80,22 @@ def colour_contacts(i, j, kind, active, seg_body, line_inv_mass, n_disks):
     return order, colour_ptr
 
 
+@njit(cache=True)
+def serial_groups(active):
+    """The serial sweep as a degenerate colouring: every active contact, in contact order, in
+    the serial tail (no colour), so :func:`sweep` is one plain Gauss–Seidel sweep."""
+    order = np.flatnonzero(active).astype(np.int64)
+    colour_ptr = np.zeros(MAX_COLOURS + 2, np.int64)
+    colour_ptr[-1] = order.shape[0]
+    return order, colour_ptr
+
+
 @njit(inline="always")
-def _block(q, start, stop, order, p, b, relax, partial, block0):
+def _block(q, start, stop, order, rows, relax, partial, block0):
     """Solve block q of the colour order[start:stop]; its sums go to partial[block0 + q]."""
     first = start + q * BLOCK
-    change, size, sum_n, du_max = sweep_over(order, first, min(stop, first + BLOCK), p, b,
-                                             False, relax)
+    change, size, sum_n, du_max = sweep_range(order, first, min(stop, first + BLOCK), rows,
+                                              False, relax)
     partial[block0 + q, 0] = change
     partial[block0 + q, 1] = size
     partial[block0 + q, 2] = sum_n
@@ -93,14 +103,14 @@ def _block(q, start, stop, order, p, b, relax, partial, block0):
 
 
 @njit(cache=True, parallel=True)
-def _colour_pass(start, stop, order, p, b, relax, partial, block0):
+def _colour_pass(start, stop, order, rows, relax, partial, block0):
     """Solve the contacts order[start:stop] (one colour: no shared body) in parallel blocks."""
     for q in prange((stop - start + BLOCK - 1) // BLOCK):
-        _block(q, start, stop, order, p, b, relax, partial, block0)
+        _block(q, start, stop, order, rows, relax, partial, block0)
 
 
 @njit(cache=True, parallel=True)
-def _colours_one_thread(colours, colour_ptr, offsets, order, p, b, relax, partial):
+def _colours_one_thread(colours, colour_ptr, offsets, order, rows, relax, partial):
     """The colours ``colours`` (each too small to pay a parallel launch) one after the other,
     their blocks in order, in one launch. The contacts of a colour are independent, so the
     bits are those of :func:`_colour_pass`. (A one-iteration parallel loop: its body is
@@ -109,7 +119,7 @@ def _colours_one_thread(colours, colour_ptr, offsets, order, p, b, relax, partia
         for col in colours:
             start, stop = colour_ptr[col], colour_ptr[col + 1]
             for q in range((stop - start + BLOCK - 1) // BLOCK):
-                _block(q, start, stop, order, p, b, relax, partial, offsets[col])
+                _block(q, start, stop, order, rows, relax, partial, offsets[col])
 
 
 @njit(cache=True)
@@ -122,14 +132,15 @@ def block_offsets(colour_ptr):
 
 
 @njit(cache=True)
-def sweep(order, colour_ptr, offsets, p, b, backward, relax, partial):
-    """One coloured sweep (colours in reverse if ``backward``); returns the sums of
-    :func:`slidesim.engine.nlgs.sweep_range`, added in a fixed order."""
+def sweep(order, colour_ptr, offsets, rows, backward, relax, partial):
+    """One sweep over the groups of :func:`colour_contacts` (or :func:`serial_groups`), the
+    colours in reverse if ``backward``, on :class:`~slidesim.engine.contact_rows.Rows`;
+    returns the sums of :func:`slidesim.engine.nlgs.sweep_range`, added in a fixed order."""
     n_colours = colour_ptr.shape[0] - 2
     tail = (0.0, 0.0, 0.0, 0.0)
     if backward:
-        tail = sweep_over(order, colour_ptr[n_colours], colour_ptr[n_colours + 1], p, b, True,
-                          relax)
+        tail = sweep_range(order, colour_ptr[n_colours], colour_ptr[n_colours + 1], rows, True,
+                           relax)
     small = np.empty(n_colours, np.int64)  # a run of small colours, swept in one launch
     n_small = 0
     for k in range(n_colours):
@@ -137,19 +148,19 @@ def sweep(order, colour_ptr, offsets, p, b, backward, relax, partial):
         n_col = colour_ptr[col + 1] - colour_ptr[col]
         if n_col >= PARALLEL_MIN:
             if n_small:
-                _colours_one_thread(small[:n_small], colour_ptr, offsets, order, p, b, relax,
+                _colours_one_thread(small[:n_small], colour_ptr, offsets, order, rows, relax,
                                     partial)
                 n_small = 0
-            _colour_pass(colour_ptr[col], colour_ptr[col + 1], order, p, b, relax, partial,
+            _colour_pass(colour_ptr[col], colour_ptr[col + 1], order, rows, relax, partial,
                          offsets[col])
         elif n_col > 0:
             small[n_small] = col
             n_small += 1
     if n_small:
-        _colours_one_thread(small[:n_small], colour_ptr, offsets, order, p, b, relax, partial)
+        _colours_one_thread(small[:n_small], colour_ptr, offsets, order, rows, relax, partial)
     if not backward:
-        tail = sweep_over(order, colour_ptr[n_colours], colour_ptr[n_colours + 1], p, b, False,
-                          relax)
+        tail = sweep_range(order, colour_ptr[n_colours], colour_ptr[n_colours + 1], rows, False,
+                           relax)
     change, size, sum_n, du_max = tail
     for q in range(offsets[n_colours]):
         change += partial[q, 0]
@@ -158,30 +169,3 @@ def sweep(order, colour_ptr, offsets, p, b, backward, relax, partial):
         if partial[q, 3] > du_max:
             du_max = partial[q, 3]
     return change, size, sum_n, du_max
-
-
-@njit(cache=True)
-def solve(p, b, params):
-    """Coloured Gauss–Seidel sweeps until the measure < tolerance or max_sweeps, as
-    :func:`slidesim.engine.nlgs.solve`. Returns (sweeps, final measure, converged)."""
-    n_disks = b.v.shape[0]
-    order, colour_ptr = colour_contacts(p.i, p.j, p.kind, p.active, b.seg_body,
-                                        b.line_inv_mass, n_disks)
-    offsets = block_offsets(colour_ptr)
-    partial = np.zeros((max(offsets[-1], 1), 4))
-    sweeps = 0
-    measure = 0.0
-    converged = order.shape[0] == 0
-    previous_sum_n = 0.0
-    while not converged and sweeps < params.max_sweeps:
-        backward = params.symmetric and (sweeps % 2 == 1)
-        change, size, sum_n, du_max = sweep(order, colour_ptr, offsets, p, b, backward,
-                                            params.relaxation, partial)
-        sweeps += 1
-        measure, previous_sum_n = sweep_measure(params.measure, change, size, sum_n, du_max,
-                                                previous_sum_n)
-        if np.isnan(measure):
-            break
-        if measure < params.tolerance and sweeps >= params.min_sweeps:
-            converged = True
-    return sweeps, measure, converged

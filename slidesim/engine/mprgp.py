@@ -161,7 +161,7 @@ def _norm_estimate(sc, slots, p, b, ptr, ent, dv, dw, dlv, u, n_iter):
 
 @njit(cache=True)
 def solve(p, b, tolerance, max_iterations):
-    """MPRGP with friction-threshold updates; p, b as in :func:`slidesim.engine.nlgs.solve`.
+    """MPRGP with friction-threshold updates; p, b as in :func:`slidesim.engine.gauss_seidel.solve`.
 
     On entry b.v, b.omega, b.line_v are the free velocities and p.impulse the warm start
     (zero on inactive contacts); on return the velocities are v⁺ and p.impulse the solution.

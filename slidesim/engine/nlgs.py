@@ -20,6 +20,10 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from slidesim.engine.contact_rows import (IMP_N, IMP_S, IMP_T, INV_INERTIA, INV_MASS, INV_MN,
+                                          INV_MR, INV_MT, MU_R, MU_S, NX, NY, OMEGA, RADIUS,
+                                          ROLL_LENGTH, TENSILE, U_MIN, UT_TARGET, VX, VY,
+                                          W_TARGET)
 from slidesim.state import DISK_DISK
 
 MEAN_IMPULSE_CHANGE = 0
@@ -150,18 +154,16 @@ def prepare_local_problems(p, b, v_minus, omega_minus, line_v_minus, gap, bonded
 
 
 @njit(cache=True)
-def sweep_range(order, start, stop, i, j, kind, normal, impulse, mu_s, mu_r, roll_length,
-                tensile, u_min, ut_target, w_target, active, inv_mn, inv_mt, inv_mr, v, omega,
-                inv_mass, inv_inertia, r, line_v, line_inv_mass, seg_body, backward, relax):
-    """Gauss–Seidel over the contacts order[start:stop] (reversed if ``backward``); returns
-    (Σ|Δr|, Σ|r|, ΣN, max |Δu|) with r = (N, T, S/ℓ) and |Δu| the change of a contact's
-    relative velocity its update made (m/s). A serial sweep is the whole contact list; the
-    coloured sweeps call it on blocks of one colour (:mod:`slidesim.engine.coloured_gs`).
+def sweep_range(order, start, stop, rows, backward, relax):
+    """Gauss–Seidel over the contacts order[start:stop] (reversed if ``backward``) of the
+    step's :class:`~slidesim.engine.contact_rows.Rows`; returns (Σ|Δr|, Σ|r|, ΣN, max |Δu|)
+    with r = (N, T, S/ℓ) and |Δu| the change of a contact's relative velocity its update made
+    (m/s). ``order`` lists active contacts only. A serial sweep is the whole list; the coloured
+    sweeps call it on blocks of one colour (:mod:`slidesim.engine.coloured_gs`).
 
-    Plain arrays and the local solution written out in full: this is the hot loop, and
-    passing the NamedTuples to helper functions per contact costs more than the arithmetic
-    (the same solution as an inlined helper costs 2.5× here: 6.1 against 2.5 ms a sweep of
-    33 000 contacts, measured).
+    The local solution is written out in full in a plain loop: this is the hot loop, and
+    helper functions per contact cost more than the arithmetic (the same solution as an
+    inlined helper cost 2.5× here: 6.1 against 2.5 ms a sweep of 33 000 contacts, measured).
     For each contact, with the others frozen (u = current relative velocity):
       N = N_old + m_n (u_min − u_n), projected on N ≥ −N_a            (2.40, 2.70)
       T = T_old + m_t (u_t* − u_t), projected on |T| ≤ μ_s (N + N_a)   (2.41–2.42)
@@ -171,42 +173,52 @@ def sweep_range(order, start, stop, i, j, kind, normal, impulse, mu_s, mu_r, rol
     T is solved after N (N passes through the centres, so it does not change u_t), S after T
     (T changes the spins, hence w).
     """
+    ij = rows.ij
+    disk_pairs = rows.disk_pair
+    cf = rows.contact
+    bd = rows.body
+    line_v = rows.line_v
+    line_inv_mass = rows.line_inv_mass
+    seg_body = rows.seg_body
     change = 0.0
     size = 0.0
     sum_n = 0.0
     du_max = 0.0
     for k in range(stop - start):
         c = order[stop - 1 - k] if backward else order[start + k]
-        if not active[c]:
-            continue
-        a = i[c]
-        o = j[c]
-        nx = normal[c, 0]
-        ny = normal[c, 1]
-        disk_pair = kind[c] == DISK_DISK
+        a = ij[c, 0]
+        o = ij[c, 1]
+        nx = cf[c, NX]
+        ny = cf[c, NY]
+        disk_pair = disk_pairs[c]
         body = seg_body[o] if not disk_pair else 0
-        n_old = impulse[c, 0]
-        t_old = impulse[c, 1]
-        s_old = impulse[c, 2]
+        n_old = cf[c, IMP_N]
+        t_old = cf[c, IMP_T]
+        s_old = cf[c, IMP_S]
+        r_a = bd[a, RADIUS]
+        inv_i_a = bd[a, INV_INERTIA]
         # relative velocity (2.17–2.27), t = (n_y, −n_x)
         if disk_pair:
-            dvx = v[a, 0] - v[o, 0]
-            dvy = v[a, 1] - v[o, 1]
-            spin = omega[a] * r[a] + omega[o] * r[o]
+            dvx = bd[a, VX] - bd[o, VX]
+            dvy = bd[a, VY] - bd[o, VY]
+            spin = bd[a, OMEGA] * r_a + bd[o, OMEGA] * bd[o, RADIUS]
         else:
-            dvx = v[a, 0] - line_v[body, 0]
-            dvy = v[a, 1] - line_v[body, 1]
-            spin = omega[a] * r[a]
+            dvx = bd[a, VX] - line_v[body, 0]
+            dvy = bd[a, VY] - line_v[body, 1]
+            spin = bd[a, OMEGA] * r_a
         un = dvx * nx + dvy * ny
         ut = dvx * ny - dvy * nx + spin
+        tensile = cf[c, TENSILE]
+        inv_mn = cf[c, INV_MN]
+        inv_mt = cf[c, INV_MT]
         # normal
-        n_new = n_old + relax * (u_min[c] - un) / inv_mn[c]
-        if n_new < -tensile[c]:
-            n_new = -tensile[c]
-        bound = n_new + tensile[c]
+        n_new = n_old + relax * (cf[c, U_MIN] - un) / inv_mn
+        if n_new < -tensile:
+            n_new = -tensile
+        bound = n_new + tensile
         # tangential (u_t unchanged by the normal impulse)
-        t_max = mu_s[c] * bound
-        t_new = t_old + relax * (ut_target[c] - ut) / inv_mt[c]
+        t_max = cf[c, MU_S] * bound
+        t_new = t_old + relax * (cf[c, UT_TARGET] - ut) / inv_mt
         if t_new > t_max:
             t_new = t_max
         elif t_new < -t_max:
@@ -214,13 +226,15 @@ def sweep_range(order, start, stop, i, j, kind, normal, impulse, mu_s, mu_r, rol
         d_t = t_new - t_old
         # rolling: the spins after the tangential update; μ_r = 0 pins S at 0 (the bound),
         # so the division and the spins are skipped (bit-identical, 1.6× a frictional sweep)
-        if mu_r[c] > 0.0:
+        mu_r = cf[c, MU_R]
+        if mu_r > 0.0:
             if disk_pair:
-                w = omega[a] - omega[o] + d_t * (r[a] * inv_inertia[a] - r[o] * inv_inertia[o])
+                w = (bd[a, OMEGA] - bd[o, OMEGA]
+                     + d_t * (r_a * inv_i_a - bd[o, RADIUS] * bd[o, INV_INERTIA]))
             else:
-                w = omega[a] + d_t * r[a] * inv_inertia[a]
-            s_max = mu_r[c] * roll_length[c] * bound
-            s_new = s_old + relax * (w_target[c] - w) / inv_mr[c]
+                w = bd[a, OMEGA] + d_t * r_a * inv_i_a
+            s_max = mu_r * cf[c, ROLL_LENGTH] * bound
+            s_new = s_old + relax * (cf[c, W_TARGET] - w) / cf[c, INV_MR]
             if s_new > s_max:
                 s_new = s_max
             elif s_new < -s_max:
@@ -232,42 +246,34 @@ def sweep_range(order, start, stop, i, j, kind, normal, impulse, mu_s, mu_r, rol
         # apply (d_n n + d_t t, moment d_s) to a and the opposite to o
         px = d_n * nx + d_t * ny
         py = d_n * ny - d_t * nx
-        v[a, 0] += inv_mass[a] * px
-        v[a, 1] += inv_mass[a] * py
-        omega[a] += inv_inertia[a] * (r[a] * d_t + d_s)
+        inv_m_a = bd[a, INV_MASS]
+        bd[a, VX] += inv_m_a * px
+        bd[a, VY] += inv_m_a * py
+        bd[a, OMEGA] += inv_i_a * (r_a * d_t + d_s)
         if disk_pair:
-            v[o, 0] -= inv_mass[o] * px
-            v[o, 1] -= inv_mass[o] * py
-            omega[o] += inv_inertia[o] * (r[o] * d_t - d_s)
+            inv_m_o = bd[o, INV_MASS]
+            bd[o, VX] -= inv_m_o * px
+            bd[o, VY] -= inv_m_o * py
+            bd[o, OMEGA] += bd[o, INV_INERTIA] * (bd[o, RADIUS] * d_t - d_s)
         else:
             line_v[body, 0] -= line_inv_mass[body, 0] * px
             line_v[body, 1] -= line_inv_mass[body, 1] * py
-        impulse[c, 0] = n_new
-        impulse[c, 1] = t_new
-        impulse[c, 2] = s_new
+        cf[c, IMP_N] = n_new
+        cf[c, IMP_T] = t_new
+        cf[c, IMP_S] = s_new
         sum_n += n_new
-        du = max(abs(d_n) * inv_mn[c], abs(d_t) * inv_mt[c])
+        du = max(abs(d_n) * inv_mn, abs(d_t) * inv_mt)
         if d_s != 0.0 or s_new != 0.0:  # the rolling terms (zero where μ_r = 0)
-            ell = roll_length[c]
+            ell = cf[c, ROLL_LENGTH]
             change += abs(d_n) + abs(d_t) + abs(d_s) / ell
             size += abs(n_new) + abs(t_new) + abs(s_new) / ell
-            du = max(du, abs(d_s) * inv_mr[c] * ell)
+            du = max(du, abs(d_s) * cf[c, INV_MR] * ell)
         else:
             change += abs(d_n) + abs(d_t)
             size += abs(n_new) + abs(t_new)
         if du > du_max:
             du_max = du
     return change, size, sum_n, du_max
-
-
-@njit(cache=True)
-def sweep_over(order, start, stop, p, b, backward, relax):
-    """:func:`sweep_range` on the NamedTuples (one call a sweep, or a block)."""
-    return sweep_range(order, start, stop, p.i, p.j, p.kind, p.normal, p.impulse, p.mu_s,
-                       p.mu_r, p.roll_length, p.tensile, p.u_min, p.ut_target, p.w_target,
-                       p.active, p.inv_mn, p.inv_mt, p.inv_mr, b.v, b.omega, b.inv_mass,
-                       b.inv_inertia, b.r, b.line_v, b.line_inv_mass, b.seg_body, backward,
-                       relax)
 
 
 @njit(cache=True)
@@ -316,29 +322,3 @@ def sweep_measure(measure_kind, change, size, sum_n, du_max, previous_sum_n):
     if size > 0.0:
         return change / size, sum_n
     return (0.0 if change == 0.0 else np.inf), sum_n
-
-
-@njit(cache=True)
-def solve(p, b, params):
-    """Gauss–Seidel sweeps until the convergence measure < tolerance or max_sweeps.
-
-    Returns (sweeps, final measure, converged). A NaN measure stops the sweeps (not converged).
-    """
-    nc = p.i.shape[0]
-    order = np.arange(nc)  # contact order
-    sweeps = 0
-    measure = 0.0
-    converged = nc == 0
-    previous_sum_n = 0.0
-    while not converged and sweeps < params.max_sweeps:
-        backward = params.symmetric and (sweeps % 2 == 1)
-        change, size, sum_n, du_max = sweep_over(order, 0, nc, p, b, backward,
-                                                 params.relaxation)
-        sweeps += 1
-        measure, previous_sum_n = sweep_measure(params.measure, change, size, sum_n, du_max,
-                                                previous_sum_n)
-        if np.isnan(measure):
-            break
-        if measure < params.tolerance and sweeps >= params.min_sweeps:
-            converged = True
-    return sweeps, measure, converged
