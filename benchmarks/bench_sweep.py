@@ -19,7 +19,15 @@ import numpy as np
 
 from slidesim import step as phases
 from slidesim.bench import bench_pile
-from slidesim.engine import gauss_seidel, nlgs
+from slidesim.engine import nlgs
+
+try:
+    from slidesim.engine.gauss_seidel import solve as _solve
+
+    def serial_solve(p, b, params):
+        return _solve(p, b, params, False)
+except ImportError:  # before commit 49640c3 the serial driver was nlgs.solve
+    serial_solve = nlgs.solve
 
 
 def captured_step(n_disks: int):
@@ -54,7 +62,7 @@ def main() -> None:
         p = nlgs.LocalProblems(*(a.copy() for a in p0))
         b = nlgs.Bodies(*(a.copy() for a in b0))
         start = time.perf_counter()
-        gauss_seidel.solve(p, b, params, False)
+        serial_solve(p, b, params)
         return time.perf_counter() - start, p
 
     once()  # compile or load the kernels
