@@ -1,5 +1,5 @@
 # The bundled small calibration table (docs/calibration.md):
-#   slidesim sweep calibration/sweep_small.yaml --out calibration/table_small.json
+#   slidesim sweep calibration/sweep_small.yaml --out slidesim/data/calibration_table_small.json
 # 3 × 2 × 2 = 12 points, one biaxial series of 5 pressures per seed, the reduced protocol of
 # docs/labtests.md (400 disks, Δt = 5e-3 s at 1 MN/m, tolerance 1e-3, I = 4e-3, ε1 ≤ 0.10)
 # with 3 seeds (errors: 95 % half-widths over the seeds).

@@ -45,7 +45,7 @@ UNITS = {"mu_s": "1", "mu_r": "1", "sigma_a_pa": "N/m", "phi_peak_deg": "deg",
          "phi_res_deg": "deg", "cohesion_pa": "N/m", "cohesion_res_pa": "N/m",
          "dilatancy_deg": "deg", "adhesion_pa": "N/m", "wall_time_s": "s"}
 # the bundled default table of `slidesim calibrate` (in a source checkout)
-DEFAULT_TABLE = Path(__file__).resolve().parents[1] / "calibration" / "table_small.json"
+DEFAULT_TABLE = Path(__file__).resolve().parent / "data" / "calibration_table_small.json"
 # matching tolerances of the inverse: the accuracy budget of docs/labtests.md (1°, 10 % of c)
 PHI_TOLERANCE_DEG = 1.0
 COHESION_REL_TOLERANCE = 0.10
@@ -80,7 +80,7 @@ class Protocol(_Strict):
     membrane: Literal["envelope", "column"] = Field(
         "envelope", description="lateral membrane: 'envelope' (pressure on the sample's outer "
         "surface, the default) or 'column' (the thesis' column of disks; fails at μ_s → 0). "
-        "Tables made before this field (e.g. the bundled table_small.json) used 'column'")
+        "Tables made before this field (e.g. the bundled calibration_table_small.json) used 'column'")
 
     @field_validator("seeds")
     @classmethod

@@ -90,7 +90,7 @@ def _fmt(q: str, v) -> str:
 @click.option("--phi-res", "phi_res", type=FiniteFloat(min=0, max=90, min_open=True, max_open=True),
               default=None, metavar="DEG", help="target residual friction angle φ*_R, degrees")
 @click.option("--table", "table_path", type=click.Path(dir_okay=False), default=None,
-              help="calibration table (default: the bundled calibration/table_small.json)")
+              help="calibration table (default: the table installed with the package, slidesim/data/calibration_table_small.json)")
 @click.option("--nearest", type=click.IntRange(min=1), default=3, show_default=True,
               help="measured points to list")
 @click.option("--json", "as_json", is_flag=True, help="print the result as one JSON object")
