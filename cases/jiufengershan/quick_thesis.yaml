@@ -1,0 +1,73 @@
+# Jiufengershan slide, quick variant on the thesis' slab: quick.yaml (same grains, strengths,
+# water table and solver) on 5 layers of 13.5 m (67.5 m, thesis 5.3.1) instead of 5 x 10 m.
+# A step toward issue "The thesis' model at the thesis' resolution"; see README.md here.
+description: >-
+  Quick Jiufengershan on the thesis' slab: 5 layers of 13.5 m, d 4-9 m (about 3 000 disks),
+  water table rising from 0 to 40 m.
+
+section:
+  file: section_thesis.geojson
+
+materials:
+  # Table 5.1 contact parameters; d 4-9 m as quick.yaml (so that only the slab's thickness
+  # differs): 101 930 m2 x 0.84 / 28.3 m2 = about 3 030 disks.
+  L1: &layer
+    density_kg_m3: 2600
+    grains: {d_min_m: 4.0, d_max_m: 9.0, law: uniform_volume}
+    mu_s: 0.3
+    mu_r: 0.1
+    sigma_a_n_m: 1.0e5
+    bond: {delta_cre: 0.02, eps_n: 0.02, eps_t: 0.02}
+  L2: *layer
+  L3: *layer
+  L4: *layer
+  L5: *layer
+
+interactions: []
+
+lines:
+  SR:
+    mu_s: 0.3001
+    mu_r: 0.1
+    sigma_a_n_m: 1.0e5
+    residual: {mu_s: 0.3001, sigma_a_n_m: 0.0}
+    slip_weakening: {mu_0: 0.3001, mu_c: 0.0, d_c_m: 5.0}
+  BF:
+    mu_s: 0.7002
+    mu_r: 0.1
+    sigma_a_n_m: 1.0e5
+    residual: {mu_s: 0.5008, sigma_a_n_m: 0.0}
+  SS:
+    mu_s: 0.1998
+    mu_r: 0.1
+    sigma_a_n_m: 0.0
+  HS:
+    mu_s: 0.0
+
+triggers:
+  water_table:
+    rise_rate_m_s: 0.5         # quasi-static: <= sqrt(g <d>)/10 = 0.76 m/s for <d> = 5.8 m
+    final_height_m: 40.0
+    d_c_m: 5.0
+
+solver:
+  dt_s: 4.0e-3                 # criterion 0.05 sqrt(r_min/g) = 0.0226 s for r_min = 2 m
+  theta: 0.5
+  tolerance: 5.0e-3
+  max_sweeps: 200
+  min_sweeps: 80               # a floor of sweeps: at 2 a step the slab at rest is under-solved
+                               # and creeps; h_c 21.7 / 18.5 / 21.9 / 21.8 m at 2 / 40 / 80 / 160
+                               # (docs/engine.md, "Sweeps in quasi-static packings")
+
+run:
+  preparation:
+    deposition: {seed: 1}
+    # method creep: the cemented slab creeps down SR onto BF (SR at its friction limit), then
+    # BF's cohesion forms at rest. SR stays at its residual strength (16.7 deg, c = 0): the creep
+    # sheared it by metres, far beyond a bond's eps_t l (docs/preparation.md)
+    relaxation: {max_velocity_m_s: 0.02, kinetic_energy_ratio: 1.0e-4, max_time_s: 30.0,
+                 method: creep, cement_lines_at_rest: [BF]}
+  duration_s: 300.0            # upper bound; the table reaches 40 m at 80 s
+  stop: {kinetic_energy_j: 1.0e4, max_velocity_m_s: 0.05}
+  output_interval_s: 1.0
+  seed: 1
