@@ -413,6 +413,7 @@ class _TableModel:
     values: dict        # quantity -> array of shape (len(axes[0]), len(axes[1]), len(axes[2]))
     rows: list          # the measured rows used
     n_protocols: int    # protocols in the table (only the one with most points is used)
+    interpolators: dict = field(default_factory=dict, repr=False)  # quantity -> built once
 
     def free(self) -> list[int]:
         return [k for k, a in enumerate(self.axes) if len(a) > 1]
@@ -428,10 +429,13 @@ class _TableModel:
         from scipy.interpolate import RegularGridInterpolator
 
         free = self.free()
-        grid = self.values[quantity]
-        index = tuple(slice(None) if k in free else 0 for k in range(3))
-        interp = RegularGridInterpolator([self.axes[k] for k in free], grid[index],
-                                         method="linear", bounds_error=False, fill_value=None)
+        interp = self.interpolators.get(quantity)
+        if interp is None:  # built once: the polish calls this thousands of times
+            index = tuple(slice(None) if k in free else 0 for k in range(3))
+            interp = RegularGridInterpolator([self.axes[k] for k in free],
+                                             self.values[quantity][index], method="linear",
+                                             bounds_error=False, fill_value=None)
+            self.interpolators[quantity] = interp
         xs = np.clip(np.atleast_2d(x), self.lower(), self.upper())
         return interp(xs[:, free])
 

@@ -27,10 +27,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, model_validator
 
 from slidesim import __version__
 from slidesim.strict_types import Flag, Integer, Number
+from slidesim.strength_targets import (StrengthTargetError, line_parameters,
+                                       material_parameters)
 from slidesim.yaml_input import YamlInputError, load_yaml
 
 GRAVITY_M_S2 = 9.81
@@ -159,12 +161,53 @@ class BondSpec(_Strict):
     )
 
 
+class StrengthSpec(_Strict):
+    """A material's strength target, mapped to μ_s, μ_r, σ_a by a calibration table (docs/calibration.md).
+    """
+
+    phi_peak_deg: Number = Field(gt=0, lt=90, description="Peak friction angle φ*_P of the "
+                                 "material's biaxial test (degrees).")
+    c_peak_kpa: Number = Field(ge=0, description="Peak cohesion c (kPa: kN per metre of "
+                               "section per metre of depth, the 2D tables' kN/m).")
+    phi_res_deg: Number | None = Field(default=None, gt=0, lt=90, description="Residual "
+                                       "friction angle φ*_R (degrees); null: not a target.")
+
+
+class LineStrengthSpec(_Strict):
+    """A line's strength target: μ_s = tan φ, σ_a = c / tan φ (eqs. 5.1–5.4, φ* ≈ φ_s, c ≈ σ_a tan φ*).
+    """
+
+    phi_deg: Number = Field(ge=0, lt=90, description="Friction angle φ* of the line (degrees).")
+    c_kpa: Number = Field(default=0.0, ge=0, description="Cohesion c of the line (kPa).")
+
+
+def _same(a: float, b: float) -> bool:
+    return abs(a - b) <= 1e-9 * max(abs(a), abs(b), 1e-300)
+
+
+def _check_against_target(owner: str, given: dict, mapped: dict) -> None:
+    """Contact parameters given beside a strength target must be the target's (a resolved
+    case printed by ``slidesim check`` holds both); otherwise one of the two must go."""
+    differ = [k for k, v in given.items() if not _same(float(v), float(mapped[k]))]
+    if differ:
+        raise ValueError(f"{owner} gives both strength and {', '.join(differ)} (which the "
+                         f"strength target maps to {', '.join(f'{k} = {mapped[k]:.6g}' for k in differ)}); "
+                         "fix: give either strength or the contact parameters, not both")
+
+
 class MaterialSpec(_Strict):
-    """A granular material: density, grain sizes, contact parameters (SPEC §1, §3)."""
+    """A granular material: density, grain sizes, contact parameters or a strength target (SPEC §1, §3).
+    """
 
     density_kg_m3: Number = Field(default=2600.0, gt=0, description="Grain density ρ (kg/m³).")
     grains: GrainsSpec = Field(description="Grain size distribution.")
-    mu_s: Number = Field(ge=0, description="Sliding friction coefficient μ_s (dimensionless, ≥ 0).")
+    strength: StrengthSpec | None = Field(
+        default=None, description="Strength target {phi_peak_deg, c_peak_kpa[, phi_res_deg]} "
+        "instead of mu_s, mu_r, sigma_a_n_m: the bundled calibration table's parameters that "
+        "give it (printed by slidesim check; a target the table does not reach is refused)."
+    )
+    mu_s: Number | None = Field(default=None, ge=0, description="Sliding friction coefficient "
+                                "μ_s (dimensionless, ≥ 0); required unless strength is given.")
     mu_r: Number = Field(
         default=0.0, ge=0, description="Rolling friction coefficient μ_r (dimensionless, ≥ 0)."
     )
@@ -175,6 +218,33 @@ class MaterialSpec(_Strict):
         "cohesionless material.",
     )
     bond: BondSpec = Field(default_factory=BondSpec, description="Bond creation and breaking.")
+    _mapping: Any = PrivateAttr(default=None)
+
+    @model_validator(mode="after")
+    def _contact_parameters(self) -> "MaterialSpec":
+        if self.strength is None:
+            if self.mu_s is None:
+                raise ValueError("mu_s is required; fix: add mu_s (and mu_r, sigma_a_n_m), or "
+                                 "a strength target strength: {phi_peak_deg, c_peak_kpa}")
+            return self
+        target = self.strength
+        try:
+            mapping = material_parameters(target.phi_peak_deg, target.c_peak_kpa,
+                                          target.phi_res_deg)
+        except StrengthTargetError as exc:
+            raise ValueError(f"strength: {exc}") from None
+        mapped = {"mu_s": mapping.mu_s, "mu_r": mapping.mu_r, "sigma_a_n_m": mapping.sigma_a_n_m}
+        given = {k: getattr(self, k) for k in mapped if k in self.model_fields_set}
+        _check_against_target("the material", given, mapped)
+        self.mu_s, self.mu_r, self.sigma_a_n_m = mapping.mu_s, mapping.mu_r, mapping.sigma_a_n_m
+        self._mapping = mapping
+        return self
+
+    @property
+    def strength_mapping(self):
+        """The :class:`~slidesim.strength_targets.MaterialMapping` of a strength target, or
+        None when the contact parameters were given."""
+        return self._mapping
 
 
 class InteractionSpec(_Strict):
@@ -261,6 +331,24 @@ class LineSpec(_Strict):
     bond: BondSpec = Field(
         default_factory=BondSpec, description="Creation and breaking of disk–line bonds."
     )
+    strength: LineStrengthSpec | None = Field(
+        default=None, description="Strength target {phi_deg, c_kpa} instead of mu_s and "
+        "sigma_a_n_m: μ_s = tan φ, σ_a = c / tan φ (eqs. 5.1–5.4)."
+    )
+
+    @model_validator(mode="after")
+    def _contact_parameters(self) -> "LineSpec":
+        if self.strength is None:
+            return self
+        try:
+            mu_s, sigma_a = line_parameters(self.strength.phi_deg, self.strength.c_kpa)
+        except StrengthTargetError as exc:
+            raise ValueError(f"strength: {exc}") from None
+        mapped = {"mu_s": mu_s, "sigma_a_n_m": sigma_a}
+        given = {k: getattr(self, k) for k in mapped if k in self.model_fields_set}
+        _check_against_target("the line", given, mapped)
+        self.mu_s, self.sigma_a_n_m = mu_s, sigma_a
+        return self
 
 
 # --------------------------------------------------------------------------------------------
@@ -696,10 +784,12 @@ SCHEMA_MODELS: tuple[type[BaseModel], ...] = (
     DomainSpec,
     SectionLineSpec,
     MaterialSpec,
+    StrengthSpec,
     GrainsSpec,
     BondSpec,
     InteractionSpec,
     LineSpec,
+    LineStrengthSpec,
     ResidualSpec,
     SlipWeakeningSpec,
     TriggersSpec,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -40,12 +41,20 @@ def check_command(ctx: click.Context, case: Path, as_json: bool) -> None:
     if as_json:
         estimate = {"size_estimate": size.as_dict()} if size is not None else {}
         notes = {"section_notes": loaded.section_notes} if loaded.section_notes else {}
-        click.echo(json.dumps({**resolved, **estimate, **notes}, ensure_ascii=False))
+        mappings = {name: dataclasses.asdict(m.strength_mapping)
+                    for name, m in loaded.materials.items() if m.strength_mapping is not None}
+        targets = {"strength_targets": mappings} if mappings else {}
+        click.echo(json.dumps({**resolved, **estimate, **notes, **targets}, ensure_ascii=False))
         return
     click.echo(f"# {case}: valid")
     for note in loaded.section_notes:
         click.echo(f"# note: {note}")
     if size is not None:
         click.echo(f"# size: {size.summary()}")
+    for name, material in loaded.materials.items():
+        if material.strength_mapping is not None:
+            target = material.strength
+            click.echo(f"# strength target of {name}: φ*_P {target.phi_peak_deg:g}°, c "
+                       f"{target.c_peak_kpa:g} kPa → {material.strength_mapping.summary()}")
     click.echo(f"# relaxed-scene cache key: {case_cache_key(loaded, 'relaxed')}")
     click.echo(yaml.safe_dump(resolved, sort_keys=False, allow_unicode=True), nl=False)
