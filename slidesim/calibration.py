@@ -8,7 +8,8 @@ and c of my rock?".
 
 - :class:`SweepSpec` — the YAML sweep spec (pydantic, unknown keys are errors).
 - :func:`run_sweep` — one task per grid point on a Dask cluster (a ``LocalCluster`` by default,
-  a scheduler address for a real cluster, or dask's synchronous scheduler in-process); the table
+  a scheduler address for a real cluster, or dask's synchronous scheduler in-process;
+  :mod:`slidesim.cluster`); the table
   file is rewritten atomically (temp file + ``os.replace``) after every finished point, and a
   rerun skips the points already stored (keyed by the parameters, pressures and protocol,
   seeds included: every point is deterministic).
@@ -25,7 +26,6 @@ import functools
 import hashlib
 import json
 import math
-import os
 import time
 import warnings
 from dataclasses import asdict, dataclass, field
@@ -35,6 +35,7 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator
 
+from slidesim.cluster import failure_text, run_tasks
 from slidesim.strict_types import Integer, Number
 
 TABLE_FORMAT = "slidesim-calibration-table"
@@ -246,7 +247,7 @@ def run_point(point: dict, pressures, protocol: Protocol) -> dict:
             s["n_steps"] = int(sum(t["n_steps"] for t in s["tests"]))
             summaries.append(s)
     except Exception as exc:  # noqa: BLE001 — recorded, not hidden: the table says which failed
-        row.update(failed=f"{type(exc).__name__}: {exc}", wall_time_s=time.perf_counter() - start)
+        row.update(failed=failure_text(exc), wall_time_s=time.perf_counter() - start)
         return row
     avg = average_over_seeds(summaries, keys=("phi_peak_deg", "phi_res_deg", "cohesion_peak_pa",
                                               "cohesion_res_pa", "dilatancy_deg", "adhesion_pa"))
@@ -306,8 +307,8 @@ def run_sweep(spec: SweepSpec, out, scheduler: str | None = None, n_workers: int
     scheduler: None — a ``distributed.LocalCluster`` (``n_workers`` processes, default the CPU
     count, one thread each); ``"synchronous"`` — dask's synchronous scheduler in this process
     (tests, debugging); any other string — the address of a running scheduler
-    (``distributed.Client(address)``). ``progress(row, done, total)`` is called as points
-    finish. The table is written after every point, so an interrupted sweep loses at most the
+    (``distributed.Client(address)``); :func:`slidesim.cluster.run_tasks` runs them.
+    ``progress(row, done, total)`` is called as points finish. The table is written after every point, so an interrupted sweep loses at most the
     points in flight.
     """
     start = time.perf_counter()
@@ -326,45 +327,10 @@ def run_sweep(spec: SweepSpec, out, scheduler: str | None = None, n_workers: int
         if progress is not None:
             progress(row, len(rows), len(todo))
 
-    label = "none (nothing to compute)" if not todo else (scheduler or "LocalCluster")
-    if todo:
-        try:
-            import dask  # noqa: F401 — the optional extra `dask`
-            import distributed  # noqa: F401
-        except ImportError:
-            from slidesim.errors import InputError
-
-            raise InputError("sweeps run on Dask, which is not installed: pip install "
-                             "'slidesim[dask]'") from None
-        if scheduler == "synchronous":
-            import dask
-
-            for p in todo:
-                store(dask.delayed(run_point)(p, spec.pressures_pa, spec.protocol)
-                      .compute(scheduler="synchronous"))
-        else:
-            from distributed import Client, LocalCluster, as_completed
-
-            cluster = None
-            if scheduler is None:
-                workers = n_workers or min(os.cpu_count() or 1, len(todo))
-                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                       dashboard_address=":0")  # any free port
-                client = Client(cluster)
-                label = f"LocalCluster({workers} workers × 1 thread)"
-            else:
-                client = Client(scheduler)
-            try:
-                futures = [client.submit(run_point, p, spec.pressures_pa, spec.protocol,
-                                         key=f"calibration-point-{point_key(p, spec.pressures_pa, spec.protocol)}",
-                                         pure=False)
-                           for p in todo]
-                for fut in as_completed(futures):
-                    store(fut.result())
-            finally:
-                client.close()
-                if cluster is not None:
-                    cluster.close()
+    tasks = [(f"calibration-point-{point_key(p, spec.pressures_pa, spec.protocol)}",
+              (p, spec.pressures_pa, spec.protocol)) for p in todo]
+    label = run_tasks(run_point, tasks, lambda key, row: store(row), scheduler=scheduler,
+                      n_workers=n_workers, what="sweeps")
     failed = sum("failed" in r for r in rows)
     return SweepReport(str(out), n_points, n_points - len(todo), len(rows), failed,
                        time.perf_counter() - start, label, rows)

@@ -685,7 +685,7 @@ def _prep_progress(stage: str, info: dict) -> None:  # pragma: no cover - printi
 
 def run_case(case, out_dir, resume: bool = False, until: float | None = None, vtk: bool = True,
              progress: bool = True, cache_dir=None, checkpoint_every: int | None = None,
-             overwrite: bool = False) -> RunResult:
+             overwrite: bool = False, figures: bool = True) -> RunResult:
     """``slidesim run``: prepare (cached) → triggers → simulate to equilibrium → outputs.
 
     ``case``: a :class:`~slidesim.case.Case` or a path to a case file. Before any work the
@@ -693,7 +693,8 @@ def run_case(case, out_dir, resume: bool = False, until: float | None = None, vt
     with ``resume``, its checkpoint is checked against the case. Raises
     :class:`~slidesim.case.CaseError` / :class:`InputError` on bad input,
     :class:`RelaxationFailedError` when the preparation does not relax (unless the case allows
-    it) and :class:`SolverDivergedError` when the solver diverges.
+    it) and :class:`SolverDivergedError` when the solver diverges. ``figures=False`` skips the
+    PNG figures (``slidesim ensemble --no-figures``).
     """
     from slidesim.case import case_cache_key, load_case
     from slidesim.io.folders import claim_run_folder
@@ -710,4 +711,4 @@ def run_case(case, out_dir, resume: bool = False, until: float | None = None, vt
         saved = None
         if resume:
             saved = _read_checkpoint(scene, out, early if scene.identity() == expected else None)
-        return _run_claimed(scene, out, saved, until, vtk, progress, True, {})
+        return _run_claimed(scene, out, saved, until, vtk, progress, figures, {})
