@@ -15,6 +15,7 @@ from slidesim import __version__
 from slidesim.cli_bench import bench_command
 from slidesim.cli_calibrate import calibrate_command, sweep_command
 from slidesim.cli_check import check_command
+from slidesim.cli_ensemble import ensemble_command
 from slidesim.cli_guard import SlidesimGroup, guarded
 from slidesim.cli_init import init_command
 from slidesim.cli_labtests import biaxial_command, shear_command
@@ -62,7 +63,8 @@ def verify_command(as_json: bool, names: tuple[str, ...]) -> None:
 
 
 for command in (run_command, check_command, prepare_command, biaxial_command, shear_command, export_vtk_command,
-                calibrate_command, sweep_command, bench_command, init_command, plot_command):
+                calibrate_command, sweep_command, ensemble_command, bench_command, init_command,
+                plot_command):
     main.add_command(command)
 
 if __name__ == "__main__":  # pragma: no cover
