@@ -24,6 +24,7 @@ with :class:`~slidesim.errors.InputError` (exit code 2) before anything starts.
 
 from __future__ import annotations
 
+import asyncio
 import os
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
@@ -72,6 +73,17 @@ def local_workers(n_workers: int | None, n_tasks: int) -> int:
     return n_workers or max(1, min(os.cpu_count() or 1, n_tasks))
 
 
+def connect(client_class, address: str):
+    """A client of the scheduler at ``address``; :class:`InputError` naming the address and the
+    fix when it is not one or nothing answers there."""
+    try:
+        return client_class(address)
+    except (OSError, ValueError, TypeError) as exc:
+        raise InputError(f"cannot use the Dask scheduler --scheduler {address} ({exc}): start "
+                         "one with `dask scheduler` and give the address it prints "
+                         "(tcp://host:8786), or leave --scheduler out for a LocalCluster") from None
+
+
 def run_tasks(fn: Callable[..., Any], tasks: Sequence[Task], on_result: Callable[[str, Any], None],
               scheduler: str | None = None, n_workers: int | None = None,
               what: str = "tasks", capture: bool = False) -> str:
@@ -106,13 +118,14 @@ def run_tasks(fn: Callable[..., Any], tasks: Sequence[Task], on_result: Callable
                                dashboard_address=":0")  # any free port
         client = Client(cluster)
     else:
-        client = Client(scheduler)
+        client = connect(Client, scheduler)
     try:
         futures = {client.submit(fn, *args, key=key, pure=False): key for key, args in tasks}
         for future in as_completed(futures):
             try:
                 value = future.result()
-            except Exception as exc:  # noqa: BLE001 — a task raised or its worker died
+            except (Exception, asyncio.CancelledError) as exc:  # noqa: BLE001 — a task raised,
+                # its worker died or the scheduler cancelled it
                 if not capture:
                     raise
                 value = TaskFailure(failure_text(exc))

@@ -124,6 +124,7 @@ def test_unknown_command_and_option_print_json_under_json():
     ["export-vtk", "MISSING.h5", "OUT"],
     ["calibrate", "--phi-peak", "30", "--cohesion", "1e5", "--table", "MISSING.json"],
     ["sweep", "MISSING.yaml", "--out", "T.json"],
+    ["ensemble", "MISSING.yaml", "--out", "OUT"],
     ["bench", "--sizes", "ten"],
     ["verify", "--case", "nosuch"],
     ["biaxial", "--mu-s", "0.3"],

@@ -125,6 +125,12 @@ def test_a_bad_value_names_the_member_and_the_key(tmp_path):
         assert bad.exit_code == 2 and words in _report(bad)["error"]
 
 
+def test_a_scheduler_that_is_not_an_address_exits_2(tmp_path):
+    result = _invoke(TINY, tmp_path / "ens", "--scheduler", "nonsense", vary=[], seeds=1)
+    assert result.exit_code == 2, result.output
+    assert "dask scheduler" in _report(result)["error"]
+
+
 # ----------------------------------------------------------------------------- member cases
 def test_members_are_the_product_of_values_and_seeds():
     ens = build_ensemble(TINY, ["solver.tolerance=1e-3,2e-3", "materials.rock.mu_s=0.5,0.6"], 2)
