@@ -4,7 +4,8 @@ and their case files, every one checked before any work starts.
 An ensemble of a case is the Cartesian product of the values of each ``--vary KEY=V1,V2,...``
 (the first key varies slowest) times ``--seeds N`` seeds. ``KEY`` is a dotted case key
 (``solver.dt_s``, ``materials.rock.grains.d_min_m``, ``interactions.0.mu_s``): each part is a
-key of the case schema, a name the case defines (materials, lines) or a list index. Values are
+key of the case schema, a name the case defines (a material; a line, also one of the section
+that ``lines`` leaves out, checked when the member is validated) or a list index. Values are
 read like case-file values (YAML: ``5e-3`` is a number, ``[1, 2]`` a list; commas inside
 brackets do not split).
 
@@ -132,6 +133,13 @@ def _closest(name: str, options: list[str]) -> str:
     return f"; did you mean '{match[0]}'?" if match else ""
 
 
+def _all_defaults(annotation: Any) -> bool:
+    """Whether ``annotation`` is a model whose keys all have defaults (``{}`` is valid)."""
+    return any(isinstance(c, type) and issubclass(c, BaseModel)
+               and not any(f.is_required() for f in c.model_fields.values())
+               for c in _candidates(annotation))
+
+
 def check_key(data: dict, key: str) -> None:
     """Raise :class:`InputError` unless ``key`` addresses a key of the case schema in ``data``
     (the case file's data): the unknown part is named with the keys known there."""
@@ -152,10 +160,13 @@ def check_key(data: dict, key: str) -> None:
         origin = typing.get_origin(container)
         if origin is dict:
             names = sorted(node) if isinstance(node, dict) else []
-            if part not in names:
+            value_type = typing.get_args(container)[1]
+            if part not in names and not _all_defaults(value_type):
                 raise InputError(f"--vary {key}: the case has no '{part}' in {where} (it has: "
                                  f"{', '.join(names) or 'none'}){_closest(part, names)}")
-            annotation, node = typing.get_args(container)[1], node[part]
+            # an entry with every key defaulted (a line of the section not under `lines`) may
+            # be new: the member's validation checks its name
+            annotation, node = value_type, (node or {}).get(part)
         elif origin is list:
             size = len(node) if isinstance(node, list) else 0
             if not part.isdigit() or int(part) >= size:

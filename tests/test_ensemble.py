@@ -94,8 +94,17 @@ def test_known_keys_pass():
     data = yaml.safe_load(TINY.read_text())
     for key in ("solver.dt_s", "materials.rock.grains.d_min_m", "run.seed", "lines.SR.mu_s",
                 "run.preparation.deposition.seed", "section.lines.0.points",
-                "solver.adaptive.dt_max_s"):
+                "solver.adaptive.dt_max_s", "lines.HS.mu_s"):  # HS: in the section only
         check_key(data, key)
+
+
+def test_a_new_entry_must_be_a_name_the_case_knows():
+    ens = build_ensemble(TINY, ["lines.HS.mu_s=0.2"], 1)
+    assert ens.member_data(ens.members[0])["lines"]["HS"] == {"mu_s": 0.2}
+    with pytest.raises(CaseError) as err:
+        build_ensemble(TINY, ["lines.XX.mu_s=0.2"], 1)
+    assert err.value.problems[0].path == "lines.XX"
+    assert "member c0-s0" in err.value.problems[0].message
 
 
 def test_seeds_below_one_and_a_key_given_twice_are_refused():
@@ -281,6 +290,18 @@ def test_rerun_skips_and_a_deleted_summary_reruns_only_that_member(synchronous, 
     new = json.loads((out / "members" / "c1-s1" / "summary.json").read_text())
     assert new["max_velocity_mps"] == old["max_velocity_mps"] and new["n_steps"] == old["n_steps"]
     assert _rows(out)[3]["status"] == "duration"
+    # killed before its first checkpoint too: that member starts again, the others stay
+    first = out / "members" / "c0-s0"
+    old = json.loads((first / "summary.json").read_text())
+    (first / "summary.json").unlink()
+    (first / "checkpoint.npz").unlink()
+    before = after
+    restarted = _invoke(short_case, out, "--scheduler", "synchronous", cache=cache)
+    assert (_report(restarted)["computed"], _report(restarted)["skipped"]) == (1, 3)
+    after = {p.parent.name: p.stat().st_mtime_ns for p in out.glob("members/*/result.h5")}
+    assert [k for k in before if before[k] != after[k]] == ["c0-s0"]
+    new = json.loads((first / "summary.json").read_text())
+    assert new["max_velocity_mps"] == old["max_velocity_mps"] and new["n_steps"] == old["n_steps"]
 
 
 @pytest.mark.parametrize("vary, seeds", [(VARY, 3), (["solver.tolerance=1e-3,3e-3"], 2)])
