@@ -26,8 +26,9 @@ from __future__ import annotations
 
 import asyncio
 import os
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Sequence
+from typing import Any
 
 from slidesim.errors import InputError
 
@@ -73,11 +74,13 @@ def local_workers(n_workers: int | None, n_tasks: int) -> int:
     return n_workers or max(1, min(os.cpu_count() or 1, n_tasks))
 
 
-def connect(client_class, address: str):
-    """A client of the scheduler at ``address``; :class:`InputError` naming the address and the
-    fix when it is not one or nothing answers there."""
+def connect(address: str):
+    """A ``distributed.Client`` of the scheduler at ``address``; :class:`InputError` naming the
+    address and the fix when it is not one or nothing answers there."""
+    from distributed import Client
+
     try:
-        return client_class(address)
+        return Client(address)
     except (OSError, ValueError, TypeError) as exc:
         raise InputError(f"cannot use the Dask scheduler --scheduler {address} ({exc}): start "
                          "one with `dask scheduler` and give the address it prints "
@@ -118,7 +121,7 @@ def run_tasks(fn: Callable[..., Any], tasks: Sequence[Task], on_result: Callable
                                dashboard_address=":0")  # any free port
         client = Client(cluster)
     else:
-        client = connect(Client, scheduler)
+        client = connect(scheduler)
     try:
         futures = {client.submit(fn, *args, key=key, pure=False): key for key, args in tasks}
         for future in as_completed(futures):

@@ -23,9 +23,10 @@ from __future__ import annotations
 import hashlib
 import json
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 from slidesim.cluster import TaskFailure, failure_text, run_tasks
 from slidesim.ensemble_spec import Ensemble, Member
@@ -69,7 +70,7 @@ def run_member(folder: str, cache_dir: str | None, vtk: bool, figures: bool) -> 
 
     path = Path(folder)
     (path / ERROR_NAME).unlink(missing_ok=True)
-    options = dict(vtk=vtk, progress=False, cache_dir=cache_dir, figures=figures)
+    options = {"vtk": vtk, "progress": False, "cache_dir": cache_dir, "figures": figures}
     try:
         case = load_case(path / CASE_NAME)
         resume = (path / CHECKPOINT_NAME).is_file()
