@@ -8,15 +8,21 @@ the last two steps, r + a (r − r_prev), an experiment that failed) and steps S
 printing one JSON line: CPU, sweeps a step, the disks' mean and largest displacement, the
 largest speed, bonds left and non-converged steps.
 """
-import sys, time, json, dataclasses
+import dataclasses
+import json
+import sys
+import time
+from pathlib import Path
+
 import numpy as np
+
 from slidesim.case import load_case
 from slidesim.run import scene_from_case
 from slidesim import step as phases
 
 config = sys.argv[1]
 steps = int(sys.argv[2])
-case = load_case("/work/main/cases/jiufengershan/quick.yaml")
+case = load_case(Path(__file__).resolve().parents[1] / "cases" / "jiufengershan" / "quick.yaml")
 scene = scene_from_case(case, progress=False)
 sim = scene.sim
 settings = sim.solver
