@@ -23,7 +23,6 @@ figure beside it. The other scenes of the suite have their own commands (benchma
 from __future__ import annotations
 
 import json
-import math
 import resource
 import time
 from pathlib import Path
@@ -145,7 +144,7 @@ def biaxial(disks, pressure, tolerances, reference, seed, max_sweeps, out):
         settings = replace(base, tolerance=tol)
         res, wall, cpu = _timed(lambda: run_biaxial(sample, pressure, 0.3, 0.1, 1e5, settings))
         return {"variant": "gauss_seidel", "tolerance": tol, "wall_s": wall, "cpu_s": cpu,
-                "sweeps": float(getattr(res, "sweeps_total", math.nan)),
+                "sweeps": float(res.sweeps_mean), "steps_at_cap": int(res.sweeps_at_cap),
                 "q_peak_pa": float(res.q_peak), "eps_q_peak": float(res.eps_q_peak)}
 
     ref = one(reference)
