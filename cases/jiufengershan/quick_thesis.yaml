@@ -2,7 +2,7 @@
 # water table and solver) on 5 layers of 13.5 m (67.5 m, thesis 5.3.1) instead of 5 x 10 m.
 # A step toward issue "The thesis' model at the thesis' resolution"; see README.md here.
 description: >-
-  Quick Jiufengershan on the thesis' slab: 5 layers of 13.5 m, d 4-9 m (about 3 000 disks),
+  Quick Jiufengershan on the thesis' slab: 5 layers of 13.5 m, d 4-9 m (2 675 disks),
   water table rising from 0 to 40 m.
 
 section:
@@ -10,7 +10,7 @@ section:
 
 materials:
   # Table 5.1 contact parameters; d 4-9 m as quick.yaml (so that only the slab's thickness
-  # differs): 101 930 m2 x 0.84 / 28.3 m2 = about 3 030 disks.
+  # differs): 101 930 m2 x 0.84 / 28.3 m2 = about 3 030 disks by the estimate; 2 675 deposited.
   L1: &layer
     density_kg_m3: 2600
     grains: {d_min_m: 4.0, d_max_m: 9.0, law: uniform_volume}
