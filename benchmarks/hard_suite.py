@@ -78,10 +78,13 @@ def _write(out: str, scene: str, result: dict, error_key: str, ylabel: str, titl
     (folder / f"{scene}.json").write_text(json.dumps(result, indent=1))
     figure(result["rows"], error_key, ylabel, title, folder / f"{scene}.png")
     for r in result["rows"]:
-        click.echo(f"{r['variant']:>31} {r['tolerance']:8.0e}: {r['wall_s']:8.2f} s wall, "
-                   f"{r['cpu_s']:8.2f} s CPU, {r['sweeps']:8.0f} sweeps, {error_key} "
-                   f"{r[error_key]:.3e}")
+        click.echo(_row_line(r, error_key))
     click.echo(f"{folder / scene}.json, .png")
+
+
+def _row_line(r: dict, error_key: str) -> str:
+    return (f"{r['variant']:>31} {r['tolerance']:8.0e}: {r['wall_s']:8.2f} s wall, "
+            f"{r['cpu_s']:8.2f} s CPU, {r['sweeps']:8.0f} sweeps, {error_key} {r[error_key]:.3e}")
 
 
 def _tolerances(text: str) -> list[float]:
@@ -116,7 +119,11 @@ def column(disks, tolerances, variants, max_sweeps, out):
                 "floor_over_weight": floor / weight, "floor_error": floor / weight - 1.0}
 
     bench.warm_up(tuple(variants.split(",")))
-    rows = [one(v, t) for v in variants.split(",") for t in _tolerances(tolerances)]
+    rows = []
+    for variant in variants.split(","):
+        for tol in _tolerances(tolerances):
+            rows.append(one(variant, tol))
+            click.echo(_row_line(rows[-1], "floor_error"), err=True)  # as they come
     _write(out, f"column_{disks}", {"disks": disks, "rows": rows}, "floor_error",
            "|floor load / weight − 1|", f"{disks}-disk column on a floor, one cold step")
 
