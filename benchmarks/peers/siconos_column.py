@@ -47,7 +47,7 @@ def plans_of(packing: dict) -> np.ndarray:
 
 
 def build(packing: dict, tolerance: float, max_iterations: int, duration: float,
-          bbox_factor: int, cell_size: int):
+          bbox_factor: int, cell_size: int, sparse: bool = True):
     """The simulation and its disks."""
     rho, g = packing["density"], packing["gravity"]
     nsds = sk.NonSmoothDynamicalSystem(0.0, duration)
@@ -65,6 +65,8 @@ def build(packing: dict, tolerance: float, max_iterations: int, duration: float,
     options.iparam[sn.SICONOS_IPARAM_MAX_ITER] = max_iterations
     options.dparam[sn.SICONOS_DPARAM_TOL] = tolerance
     problem.setMaxSize(2 * 4 * len(disks))
+    if sparse:
+        problem.setMStorageType(sn.NM_SPARSE_BLOCK)  # the kernel's default is dense
     finder = SpaceFilter(bbox_factor, cell_size, plans_of(packing))
     law = sk.NewtonImpactFrictionNSL(packing["restitution"], 0.0, packing["mu"], 2)
     finder.insertNonSmoothLaw(law, 0, 0)
@@ -82,6 +84,8 @@ def main(argv):
     parser.add_argument("--max-iterations", type=int, default=1000)
     parser.add_argument("--bbox-factor", type=int, default=3)
     parser.add_argument("--cell-size", type=int, default=4, help="m, the spatial hash's cells")
+    parser.add_argument("--dense", action="store_true",
+                        help="the kernel's default dense storage of the Delassus matrix")
     parser.add_argument("--checkpoint", type=float, default=0.1,
                         help="s of simulated time between partial reports")
     args = parser.parse_args(argv)
@@ -90,7 +94,8 @@ def main(argv):
     r = packing["r"]
     dt = packing["dt"]
     sim, disks, problem = build(packing, args.tolerance, args.max_iterations,
-                                args.duration + 10 * dt, args.bbox_factor, args.cell_size)
+                                args.duration + 10 * dt, args.bbox_factor, args.cell_size,
+                                sparse=not args.dense)
     mean_d = 2.0 * float(r.mean())
     initial = max_overlap(packing["x"], r)
     recorder = Recorder(packing, tol=0.5 * dt)
@@ -108,6 +113,7 @@ def main(argv):
             "code": "siconos", "n_disks": len(r), "simulated_s": simulated, "steps": done,
             "complete": done == steps, "dt": dt, "theta": 0.5, "tolerance": args.tolerance,
             "max_iterations": args.max_iterations,
+            "storage": "dense" if args.dense else "sparse block",
             "iterations_per_step": counts["iterations"] / max(done, 1),
             "capped_steps": counts["capped"], "cpu_s": cpu_run, "cpu_samples_s": recorder.cpu_s,
             "wall_s": wall, "cpu_per_simulated_s": cpu_run / max(simulated, dt),

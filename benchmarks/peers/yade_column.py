@@ -122,6 +122,7 @@ def main(argv):
     globals()["sample"] = sample
     cpu0, wall0 = time.process_time(), time.perf_counter()
     O.run(steps, True)
+    recorder.sample(O.time, positions(), r)  # the end state (a front time at the last step)
     cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
     cpu_run = cpu - recorder.cpu_s
     result = {
