@@ -163,14 +163,24 @@ def _durations(spec: str, default: float) -> dict:
 @click.option("--siconos-options", default="", help="passed to siconos_column.py")
 @click.option("--label", default="", help="appended to the code's name in the table")
 @click.option("--fresh", is_flag=True, help="settle and write the packings again")
+@click.option("--merge", multiple=True, type=click.Path(exists=True),
+              help="run nothing: gather the rows of these JSON files (runs made apart) into --out")
 @click.option("--out", default="docs/figures/benchmarks/peers_column.json", show_default=True,
               type=click.Path())
-def main(sizes, aspect, codes, duration, yade_options, siconos_options, label, fresh, out):
+def main(sizes, aspect, codes, duration, yade_options, siconos_options, label, fresh, merge,
+         out):
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if merge:
+        rows = [row for path in merge for row in json.loads(Path(path).read_text())]
+        rows.sort(key=lambda row: (row["n_disks"], CODES.index(row["code"]), row["label"]))
+        out.write_text(json.dumps(rows, indent=1))
+        out.with_suffix(".md").write_text(table(rows))
+        click.echo(out)
+        return
     codes = install_missing([c for c in codes.split(",") if c])
     durations = _durations(duration, 4.0)
     folder = Path("runs/peers")
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
     rows = json.loads(out.read_text()) if out.exists() else []
     meta = {"versions": versions(), "cpu_count": os.cpu_count()}
     for n in (int(s) for s in sizes.split(",")):
