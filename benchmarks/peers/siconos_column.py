@@ -135,7 +135,9 @@ def main(argv):
         sim.nextStep()
         counts["iterations"] += options.iparam[sn.SICONOS_IPARAM_ITER_DONE]
         counts["capped"] += int(options.iparam[sn.SICONOS_IPARAM_ITER_DONE] >= args.max_iterations)
+        t0 = time.process_time()
         x = np.array([d.q()[:2] for d in disks])
+        recorder.cpu_s += time.process_time() - t0  # gathering positions is measurement too
         recorder.sample(sim.startingTime(), x, r)
         if done % every == 0 and done < steps:
             report(done)  # partial figures, should the run be stopped

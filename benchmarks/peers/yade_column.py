@@ -18,7 +18,8 @@ base (a disk of mean radius on the floor carrying p d, p = φ ρ g H, φ = 0.82)
 
 Measures, every ``--sample`` s of simulated time (2 ms, rounded to whole steps): the largest overlap (disk–disk or
 disk–wall, from the positions) and the fronts at the packing's front times. CPU time is
-``time.process_time`` over ``O.run`` with the samples' own CPU time subtracted.
+``time.process_time`` over ``O.run`` with the samples' own CPU time (gathering the
+positions included) subtracted.
 """
 
 import argparse
@@ -116,13 +117,19 @@ def main(argv):
 
     def sample():
         # the engines run before O.time moves on: the positions are those of O.time + O.dt
-        recorder.sample(O.time + O.dt, positions(), r)
+        t0 = time.process_time()
+        x = positions()
+        recorder.cpu_s += time.process_time() - t0  # gathering positions is measurement too
+        recorder.sample(O.time + O.dt, x, r)
 
     O.engines = O.engines + [PyRunner(command="sample()", iterPeriod=every, initRun=False)]
     globals()["sample"] = sample
     cpu0, wall0 = time.process_time(), time.perf_counter()
     O.run(steps, True)
-    recorder.sample(O.time, positions(), r)  # the end state (a front time at the last step)
+    sample_end = time.process_time()
+    x_end = positions()
+    recorder.cpu_s += time.process_time() - sample_end
+    recorder.sample(O.time, x_end, r)  # the end state (a front time at the last step)
     cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
     cpu_run = cpu - recorder.cpu_s
     result = {
