@@ -103,15 +103,21 @@ def run_slidesim(path: Path, duration: float) -> dict:
 
 def run_child(command: list[str], out: Path, env=None) -> dict:
     """Run one peer script; its JSON plus the child's user + sys CPU time and wall time."""
+    out.unlink(missing_ok=True)  # no stale report from an earlier run
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     wall0 = time.perf_counter()
     proc = subprocess.run(command, capture_output=True, text=True, env=env)
     wall = time.perf_counter() - wall0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    if proc.returncode != 0 or not out.exists():
+    partial = out.exists() and json.loads(out.read_text()).get("complete") is False
+    if partial:  # stopped (e.g. for time) after a partial report: keep what it measured
+        click.echo(f"{' '.join(command)} stopped ({proc.returncode}): keeping its partial "
+                   "report", err=True)
+    elif proc.returncode != 0 or not out.exists():
         raise RuntimeError(f"{' '.join(command)} failed ({proc.returncode}):\n"
                            f"{proc.stdout[-2000:]}\n{proc.stderr[-4000:]}")
     res = json.loads(out.read_text())
+    res.setdefault("complete", True)
     res["process_cpu_s"] = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     res["process_wall_s"] = wall
     res["command"] = " ".join(command)
@@ -140,7 +146,8 @@ def table(rows: list[dict]) -> str:
         fronts = ", ".join(f"{f:.1f}" for f in row["front_m"]) or "—"
         load = f"{row['load_before'][0]:.2f} → {row['load_after'][0]:.2f}"
         n = f"{row['n_disks']:,}".replace(",", " ")
-        lines.append(f"| {n} | {row['label']} | {row['simulated_s']:.2f} | "
+        stopped = "" if row.get("complete", True) else " (stopped for time)"
+        lines.append(f"| {n} | {row['label']}{stopped} | {row['simulated_s']:.2f} | "
                      f"{row['cpu_per_simulated_s']:.1f} | {row['wall_s']:.0f} | "
                      f"{row['max_overlap_rel']:.1e} | {fronts} | {load} |")
     return head + "\n".join(lines) + "\n"
