@@ -194,7 +194,8 @@ def main(sizes, aspect, codes, duration, yade_options, siconos_options, label, f
         path = packing_file(n, aspect, folder, fresh)
         for code in codes:
             load_before = os.getloadavg()
-            child_out = folder / f"{code}_n{n}_a{aspect:g}.json"
+            slug = "".join(ch if ch.isalnum() or ch in "._" else "_" for ch in label)
+            child_out = folder / f"{code}_n{n}_a{aspect:g}{'_' + slug if slug else ''}.json"
             if code == "slidesim":
                 row = run_slidesim(path, durations[code])
             elif code == "yade":
