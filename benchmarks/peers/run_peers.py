@@ -31,7 +31,7 @@ import click
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-from column_scene import max_overlap, read_packing, write_packing  # noqa: E402
+from column_scene import max_overlap, read_packing, write_packing
 
 SYSTEM_PYTHON = "/usr/bin/python3"
 PACKAGES = {"yade": "yade", "siconos": "python3-siconos"}
@@ -43,7 +43,7 @@ def available(code: str) -> bool:
         return shutil.which("yade") is not None
     if code == "siconos":
         return subprocess.run([SYSTEM_PYTHON, "-c", "import siconos.mechanics.collision"],
-                              capture_output=True).returncode == 0
+                              capture_output=True, check=False).returncode == 0
     return True
 
 
@@ -65,7 +65,7 @@ def versions() -> dict:
     out = {}
     for code, package in PACKAGES.items():
         res = subprocess.run(["dpkg-query", "-W", "-f=${Version}", package],
-                             capture_output=True, text=True)
+                             capture_output=True, text=True, check=False)
         out[code] = res.stdout.strip() if res.returncode == 0 else None
     from slidesim import __version__
     out["slidesim"] = __version__
@@ -106,7 +106,7 @@ def run_child(command: list[str], out: Path, env=None) -> dict:
     out.unlink(missing_ok=True)  # no stale report from an earlier run
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     wall0 = time.perf_counter()
-    proc = subprocess.run(command, capture_output=True, text=True, env=env)
+    proc = subprocess.run(command, capture_output=True, text=True, env=env, check=False)
     wall = time.perf_counter() - wall0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     partial = out.exists() and json.loads(out.read_text()).get("complete") is False

@@ -26,14 +26,12 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-import numpy as np  # noqa: E402
-import siconos  # noqa: E402
-import siconos.kernel as sk  # noqa: E402
-import siconos.numerics as sn  # noqa: E402
-from siconos.mechanics.collision.bodies import Disk  # noqa: E402
-from siconos.mechanics.collision.native import SpaceFilter  # noqa: E402
-
-from column_scene import Recorder, max_overlap, read_packing  # noqa: E402
+import numpy as np
+import siconos.kernel as sk
+import siconos.numerics as sn
+from column_scene import Recorder, max_overlap, read_packing
+from siconos.mechanics.collision.bodies import Disk
+from siconos.mechanics.collision.native import SpaceFilter
 
 
 def plans_of(packing: dict) -> np.ndarray:
@@ -99,7 +97,7 @@ def main(argv):
     mean_d = 2.0 * float(r.mean())
     initial = max_overlap(packing["x"], r)
     recorder = Recorder(packing, tol=0.5 * dt)
-    steps = int(math.ceil(args.duration / dt - 1e-9))
+    steps = math.ceil(args.duration / dt - 1e-9)
     options = problem.numericsSolverOptions()
     clock = {"cpu0": time.process_time(), "wall0": time.perf_counter()}
 
@@ -129,7 +127,7 @@ def main(argv):
         return result
 
     counts = {"iterations": 0, "capped": 0}
-    every = max(int(round(args.checkpoint / dt)), 1)
+    every = max(round(args.checkpoint / dt), 1)
     for done in range(1, steps + 1):
         sim.computeOneStep()
         sim.nextStep()

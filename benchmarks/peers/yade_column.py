@@ -31,17 +31,25 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))  # yade sets __file__ to itself
 
-import numpy as np  # noqa: E402
-import yade  # noqa: E402
-from yade import O, utils  # noqa: E402
-from yade.wrapper import (  # noqa: E402
-    Bo1_Sphere_Aabb, Bo1_Wall_Aabb, ForceResetter, Ig2_Sphere_Sphere_ScGeom,
-    Ig2_Wall_Sphere_ScGeom, InsertionSortCollider, InteractionLoop,
-    Ip2_ViscElMat_ViscElMat_ViscElPhys, Law2_ScGeom_ViscElPhys_Basic, NewtonIntegrator,
-    PyRunner, ViscElMat)
-from yade.minieigenHP import Vector3  # noqa: E402
-
-from column_scene import Recorder, max_overlap, read_packing  # noqa: E402
+import numpy as np
+import yade
+from column_scene import Recorder, max_overlap, read_packing
+from yade import O, utils
+from yade.minieigenHP import Vector3
+from yade.wrapper import (
+    Bo1_Sphere_Aabb,
+    Bo1_Wall_Aabb,
+    ForceResetter,
+    Ig2_Sphere_Sphere_ScGeom,
+    Ig2_Wall_Sphere_ScGeom,
+    InsertionSortCollider,
+    InteractionLoop,
+    Ip2_ViscElMat_ViscElMat_ViscElPhys,
+    Law2_ScGeom_ViscElPhys_Basic,
+    NewtonIntegrator,
+    PyRunner,
+    ViscElMat,
+)
 
 SOLID_FRACTION = 0.82
 
@@ -108,9 +116,9 @@ def main(argv):
     r = packing["r"]
     mean_d = 2.0 * float(r.mean())
     initial = max_overlap(packing["x"], r)
-    every = max(int(round(args.sample / dt)), 1)
+    every = max(round(args.sample / dt), 1)
     recorder = Recorder(packing, tol=0.5 * every * dt)
-    steps = int(math.ceil(args.duration / dt - 1e-9))
+    steps = math.ceil(args.duration / dt - 1e-9)
 
     def positions():
         return np.array([[O.bodies[i].state.pos[0], O.bodies[i].state.pos[1]] for i in ids])
