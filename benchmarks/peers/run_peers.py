@@ -1,7 +1,7 @@
 """The column collapse side by side in slidesim, YADE and Siconos, from one packing per size.
 
     python benchmarks/peers/run_peers.py                       # N = 500, 2000; 4 s each
-    python benchmarks/peers/run_peers.py --sizes 500 --codes slidesim,yade
+    python benchmarks/peers/run_peers.py --sizes 500 --codes slidesim,yade --yade-tc 0.0012
     python benchmarks/peers/run_peers.py --sizes 2000 --duration siconos=0.5
 
 Installs Debian's ``yade`` and ``python3-siconos`` when they are missing (``apt-get``, as
@@ -166,7 +166,9 @@ def _durations(spec: str, default: float) -> dict:
 @click.option("--aspect", default=1.0, show_default=True, type=float)
 @click.option("--codes", default=",".join(CODES), show_default=True)
 @click.option("--duration", default="", help="per code, s: e.g. siconos=1,yade=4 (default 4)")
-@click.option("--yade-options", default="", help="passed to yade_column.py, e.g. '--tc 0.004'")
+@click.option("--yade-tc", default="0.0028,0.0012", show_default=True,
+              help="s, YADE's contact times: one run each ('' for yade_column.py's default)")
+@click.option("--yade-options", default="", help="passed to yade_column.py, e.g. '--en 0.05'")
 @click.option("--siconos-options", default="", help="passed to siconos_column.py")
 @click.option("--label", default="", help="appended to the code's name in the table")
 @click.option("--fresh", is_flag=True, help="settle and write the packings again")
@@ -174,8 +176,8 @@ def _durations(spec: str, default: float) -> dict:
               help="run nothing: gather the rows of these JSON files (runs made apart) into --out")
 @click.option("--out", default="docs/figures/benchmarks/peers_column.json", show_default=True,
               type=click.Path())
-def main(sizes, aspect, codes, duration, yade_options, siconos_options, label, fresh, merge,
-         out):
+def main(sizes, aspect, codes, duration, yade_tc, yade_options, siconos_options, label, fresh,
+         merge, out):
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
     if merge:
@@ -190,20 +192,28 @@ def main(sizes, aspect, codes, duration, yade_options, siconos_options, label, f
     folder = Path("runs/peers")
     rows = json.loads(out.read_text()) if out.exists() else []
     meta = {"versions": versions(), "cpu_count": os.cpu_count()}
+    jobs = []  # (code, label, extra options)
+    for code in codes:
+        if code == "yade" and yade_tc:
+            jobs += [(code, f"tc {float(tc) * 1e3:g} ms", ["--tc", tc]) for tc in yade_tc.split(",")]
+        else:
+            jobs.append((code, "", []))
     for n in (int(s) for s in sizes.split(",")):
         path = packing_file(n, aspect, folder, fresh)
-        for code in codes:
+        for code, job_label, extra in jobs:
+            full_label = " ".join(filter(None, (job_label, label)))
             load_before = os.getloadavg()
-            slug = "".join(ch if ch.isalnum() or ch in "._" else "_" for ch in label)
+            slug = "".join(ch if ch.isalnum() or ch in "._" else "_" for ch in full_label)
             child_out = folder / f"{code}_n{n}_a{aspect:g}{'_' + slug if slug else ''}.json"
             if code == "slidesim":
                 row = run_slidesim(path, durations[code])
             elif code == "yade":
-                row = run_yade(path, durations[code], child_out, yade_options.split())
+                row = run_yade(path, durations[code], child_out, extra + yade_options.split())
             else:
                 row = run_siconos(path, durations[code], child_out, siconos_options.split())
             row.update(load_before=load_before, load_after=os.getloadavg(), aspect=aspect,
-                       packing=str(path), label=code + (f" {label}" if label else ""), **meta)
+                       packing=str(path), label=" ".join(filter(None, (code, full_label))),
+                       **meta)
             rows.append(row)
             fronts = ", ".join(f"{f:.1f}" for f in row["front_m"])
             click.echo(f"n {n} {row['label']}: {row['cpu_per_simulated_s']:.1f} CPU s/s over "
