@@ -634,6 +634,8 @@ class Case(_Strict):
         Keys are name pairs in section order (a domain with itself included); values have
         ``mu_s``, ``mu_r``, ``sigma_a_n_m``.
         """
+        from slidesim.interactions import Interaction, mix_domains
+
         domains = list(self._domain_materials)
         lines = self.resolved_lines()
         table: dict[tuple[str, str], dict[str, float]] = {}
@@ -643,12 +645,11 @@ class Case(_Strict):
                 mb = self.materials[self._domain_materials[b]]
                 if a == b:
                     table[(a, b)] = {"mu_s": ma.mu_s, "mu_r": ma.mu_r, "sigma_a_n_m": ma.sigma_a_n_m}
-                else:
-                    table[(a, b)] = {
-                        "mu_s": min(ma.mu_s, mb.mu_s),
-                        "mu_r": min(ma.mu_r, mb.mu_r),
-                        "sigma_a_n_m": 0.0,
-                    }
+                else:  # the API's mixing rule (slidesim.interactions.mix_domains)
+                    mixed = mix_domains(Interaction(mu_s=ma.mu_s, mu_r=ma.mu_r),
+                                        Interaction(mu_s=mb.mu_s, mu_r=mb.mu_r))
+                    table[(a, b)] = {"mu_s": mixed.mu_s, "mu_r": mixed.mu_r,
+                                     "sigma_a_n_m": mixed.sigma_a}
         for line, spec in lines.items():
             for b in domains:
                 table[(line, b)] = {k: spec[k] for k in ("mu_s", "mu_r", "sigma_a_n_m")}

@@ -86,6 +86,8 @@ def _le_text(s: dict, le: dict, fmt) -> str:
                  f"DEM's measured toe ({le['toe_capacity_dem_n'] / 1e6:.0f} MN)")
     if le.get("error"):
         text += f" (not computed: {le['error']})"
+    if h_model is None and s.get("limit_equilibrium_error"):
+        text += f" ({s['limit_equilibrium_error']})"
     return text
 
 

@@ -2,7 +2,15 @@
 
 Every disk belongs to a domain group and every line body to a line group; a contact takes its
 parameters from the entry of its two groups (SPEC §3 "Interaction parameters are given by a
-table"). The table is symmetric.
+table"). The table is symmetric: entry (a, b) is entry (b, a).
+
+A pair not set explicitly takes (docs/api.md, "The interaction table"):
+
+- two different domains: :func:`mix_domains` of the two domains' own laws, the single mixing
+  rule (each parameter the smaller of the two, σ_a = 0; SPEC §3);
+- a line with a domain: the line's own law (the keywords of ``Simulation.add_line``), else the
+  table's default;
+- anything else: the table's default.
 """
 
 from __future__ import annotations
@@ -51,6 +59,20 @@ class Interaction:
 PARAMETERS = tuple(f.name for f in fields(Interaction))
 
 
+def mix_domains(a: Interaction, b: Interaction) -> Interaction:
+    """The law of a contact between two different domains from their own laws ``a`` and ``b``:
+    every parameter the smaller of the two, and no cement (σ_a = 0, SPEC §3).
+
+    The minimum is symmetric and is the rule of the common DEM codes (YADE's
+    ``Ip2_FrictMat_FrictMat_FrictPhys`` takes the smaller friction angle, PFC the smaller
+    friction coefficient): an interface between two materials slides as easily as the weaker
+    of them, so it is never stronger than either layer. Case files use the same rule
+    (:meth:`slidesim.case.Case.interaction_table`).
+    """
+    values = {name: min(getattr(a, name), getattr(b, name)) for name in PARAMETERS}
+    return Interaction(**{**values, "sigma_a": 0.0})
+
+
 class InteractionTable:
     """Symmetric table of :class:`Interaction` over named groups, stored as (G, G) arrays."""
 
@@ -84,16 +106,33 @@ class InteractionTable:
         ia, ib = self.index(a), self.index(b)
         return self._lookup(ia, ib)
 
+    def remove_group(self, name: str) -> int:
+        """Remove a group and its entries; the groups after it move down by one. Returns the
+        removed group's index (the caller renumbers the bodies that refer to groups)."""
+        g = self.index(name)
+        del self.names[g]
+        del self.kinds[g]
+
+        def moved(k: int) -> int:
+            return k - 1 if k > g else k
+
+        self._explicit = {(moved(a), moved(b)): entry for (a, b), entry in self._explicit.items()
+                          if g not in (a, b)}
+        self._arrays = None
+        return g
+
+    def _own(self, g: int) -> Interaction:
+        return self._explicit.get((g, g), self.default)
+
     def _lookup(self, ia: int, ib: int) -> Interaction:
         explicit = self._explicit.get((min(ia, ib), max(ia, ib)))
         if explicit is not None:
             return explicit
-        if ia != ib and self.kinds[ia] == "domain" and self.kinds[ib] == "domain":
-            # SPEC §3: contacts between different domains keep μ_s, μ_r but have σ_a = 0
-            own = self._explicit.get((ia, ia), self.default)
-            return Interaction(**{**own.__dict__, "sigma_a": 0.0})
-        if self.kinds[ia] == "line" and self.kinds[ib] == "line":
-            return self.default
+        kinds = {self.kinds[ia], self.kinds[ib]}
+        if ia != ib and kinds == {"domain"}:
+            return mix_domains(self._own(ia), self._own(ib))
+        if kinds == {"domain", "line"}:
+            return self._own(ib if self.kinds[ib] == "line" else ia)
         return self.default
 
     def arrays(self) -> dict[str, np.ndarray]:

@@ -31,6 +31,10 @@ normal of the rupture surface SR, dip θ):
   buttress and with c = 0 it is the dry infinite slope tan φ / tan θ.
 
 Strengths of a line from its contact parameters (5.1–5.4): φ* = atan μ_s, c = σ_a tan φ*.
+
+Scope: a planar SR and a straight table parallel to it, measured from SR. A section or a table
+outside it (a polyline SR, a polyline or otherwise dipping table) raises :class:`NotApplicable`
+rather than giving a number for another geometry (:func:`check_applicable`).
 """
 
 from __future__ import annotations
@@ -48,6 +52,43 @@ G = 9.81
 GAMMA_W = 9810.0
 SOLID_FRACTION = 0.84
 """Default solid fraction ν of a relaxed polydisperse packing (SPEC §6)."""
+PARALLEL_TOLERANCE_DEG = 0.5
+"""Largest angle (degrees) between a segment of SR, or the table, and SR's chord that still
+counts as planar and parallel."""
+
+
+class NotApplicable(InputError):
+    """The section or the water table is outside the model's geometry (planar SR, table
+    parallel to it): the estimate would be for another slope, so none is given."""
+
+
+def check_applicable(case, rupture: str) -> None:
+    """Raise :class:`NotApplicable`, naming what differs and the way out, unless SR
+    (``rupture``) is planar and the case's water table (if any) is straight, parallel to SR
+    and measured from it."""
+    from slidesim.loads.water_table import PlaneTable
+
+    sr = np.asarray(case.cross_section.line(rupture).points, float)
+    chord = PlaneTable.parallel_to(sr).dip_deg
+    for k, (a, b) in enumerate(zip(sr[:-1], sr[1:])):
+        dip = PlaneTable.parallel_to(np.array([a, b])).dip_deg
+        if abs(dip - chord) > PARALLEL_TOLERANCE_DEG:
+            raise NotApplicable(
+                f"{rupture} is a polyline (segment {k} dips {dip:.1f}°, the line {chord:.1f}°): "
+                "the estimate assumes a planar rupture surface; compare with the DEM's own "
+                "critical height only")
+    wt = case.triggers.water_table
+    if wt is None:
+        return
+    if wt.polyline is not None:
+        raise NotApplicable("the water table is a polyline: the estimate assumes a table "
+                            f"parallel to {rupture}; use dip_deg or leave the table parallel")
+    if wt.line is not None and wt.line != rupture:
+        raise NotApplicable(f"the water table is measured from line {wt.line!r}: the estimate "
+                            f"assumes a table parallel to {rupture} and measured from it")
+    if wt.dip_deg is not None and abs(wt.dip_deg - chord) > PARALLEL_TOLERANCE_DEG:
+        raise NotApplicable(f"the water table dips {wt.dip_deg:g}°, {rupture} {chord:.1f}°: the "
+                            f"estimate assumes a table parallel to {rupture}")
 
 
 @dataclass(frozen=True)
@@ -99,13 +140,15 @@ class SlabGeometry:
     def from_case(cls, case, solid_fraction: float = SOLID_FRACTION, rupture: str | None = None,
                   buttress: str | None = None) -> "SlabGeometry":
         """Read SR (role rupture_surface), BF (role buttress), the domains' total thickness
-        normal to SR and their area-weighted density from a loaded Case."""
+        normal to SR and their area-weighted density from a loaded Case; raises
+        :class:`NotApplicable` outside the model's geometry (:func:`check_applicable`)."""
         roles = case.line_roles
         rupture = rupture or next((n for n, r in roles.items() if r == "rupture_surface"), None)
         if rupture is None:
             raise InputError("limit equilibrium: the case has no line with role rupture_surface")
         if buttress is None:
             buttress = next((n for n, r in roles.items() if r == "buttress"), None)
+        check_applicable(case, rupture)
         section = case.cross_section
         sr = np.asarray(section.line(rupture).points, float)
         a, b = sr[0], sr[-1]

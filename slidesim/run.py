@@ -88,7 +88,7 @@ class RunScene:
     """A prepared simulation and what the outputs need to describe it.
 
     sim: the relaxed, bonded Simulation with its loads (the triggers) installed and its reference
-    marked; water: the water-table load or None (needs ``level(t)``, ``submerged(sim)``);
+    marked; water: the water-table load or None (needs ``level(t)``, ``active(sim)``);
     pore_pressure: ``(sim, name) → U`` N, the pore-pressure resultant on a line, or None (0);
     the effective normal and tangential resultants are the contact resultants
     (``sim.line_resultant``); weakened: ``sim → (n,) bool`` or
@@ -168,7 +168,9 @@ def _stateful_objects(scene: RunScene) -> list:
 def _masks(scene: RunScene):
     sim = scene.sim
     n = sim.disks.n
-    submerged = (np.asarray(scene.water.submerged(sim), bool) if scene.water is not None
+    # "submerged" in the outputs: below the table *and* carrying buoyancy (not switched off
+    # past D_c), as the output registry says
+    submerged = (np.asarray(scene.water.active(sim), bool) if scene.water is not None
                  else np.zeros(n, bool))
     weakened = (np.asarray(scene.weakened(sim), bool) if scene.weakened is not None
                 else np.zeros(n, bool))
@@ -571,6 +573,8 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
     le = None
     le_error = None
     le_inputs = None
+    from slidesim.limit_equilibrium import NotApplicable
+
     try:
         from slidesim.limit_equilibrium import SlabGeometry, Strengths, critical_water_height
 
@@ -582,6 +586,8 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
             if le is None:
                 le_error = (f"no root of FS(h_w) = 1 on [0, {le_result.h_max:g}] m: FS dry "
                             f"{le_result.fs_dry:.3g}, at h_max {le_result.fs_max_height:.3g}")
+    except NotApplicable as exc:  # another geometry: no number rather than a wrong one
+        le_error = f"not applicable: {exc}"
     except Exception as exc:  # the LE estimate is a comparison, never a reason to fail the run
         le_error = f"{type(exc).__name__}: {exc}"
     resolved_lines = case.resolved_lines()

@@ -284,7 +284,11 @@ class Simulation:
                                  checked.get("velocities v"))
 
     def add_line(self, name: str, points, **interaction) -> int:
-        """A named rigid line (polyline of ≥ 2 points, m), fixed until :meth:`drive_line`."""
+        """A named rigid line (polyline of ≥ 2 points, m), fixed until :meth:`drive_line`.
+
+        Keyword arguments (the fields of :class:`Interaction`) are the line's own law: the law
+        of its pairs with every domain, added before or after it, that :meth:`set_interaction`
+        does not set (docs/api.md, "The interaction table")."""
         pts = _finite_array(points, f"line {name!r}: points", lambda a: a)
         if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
             raise InputError(f"line {name!r}: points must be a list of ≥ 2 (x, y) pairs")
@@ -308,6 +312,21 @@ class Simulation:
         if interaction:
             self.table.set(name, name, Interaction(**interaction))
         return body
+
+    def remove_line(self, name: str) -> None:
+        """Remove a line: its segments, their contacts and bonds, and its interactions (its
+        name is free again). A load or contact modifier that acts on the line (its ``line``
+        attribute names it, e.g. a :class:`~slidesim.loads.line_strength.LineStrength`) must
+        be removed first: :class:`InputError` otherwise."""
+        from slidesim.scene_edits import remove_line
+
+        body = self.line_index(name)
+        users = [type(o).__name__ for o in (*self.loads, *self.contact_modifiers)
+                 if getattr(o, "line", None) == name]
+        if users:
+            raise InputError(f"remove_line({name!r}): {', '.join(sorted(set(users)))} acts on "
+                             "this line; remove it from sim.loads and sim.contact_modifiers first")
+        remove_line(self, body)
 
     def line_index(self, name: str) -> int:
         try:
@@ -357,13 +376,13 @@ class Simulation:
         disks on a line gives A* ≈ σ_a, SPEC §3). Pairs of different domains have σ_a = 0 by
         default. Existing bonds are kept. Returns the number of bonds created.
         """
-        from slidesim.step import create_bonds
+        from slidesim.scene_edits import create_bonds
 
         return create_bonds(self)
 
     def remove_disks(self, mask) -> int:
         """Remove the disks where ``mask`` is true (erosion); returns how many."""
-        from slidesim.step import remove_disks
+        from slidesim.scene_edits import remove_disks
 
         return remove_disks(self, np.asarray(mask, bool))
 

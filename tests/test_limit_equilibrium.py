@@ -130,3 +130,51 @@ def test_uncemented_rupture_surface_uses_its_residual_strength():
     sr = Strengths.from_case(uncemented).rupture
     assert sr.cohesion == 0.0 and sr.phi_deg == pytest.approx(16.7045, abs=1e-3)
     assert Strengths.from_case(uncemented).buttress.cohesion > 0      # BF cemented: its peak
+
+
+def _quick(tmp_path, water=None, sr_points=None):
+    """quick.yaml with another water table or another SR trace (a copy of its section)."""
+    import json
+
+    from slidesim.case import parse_case
+
+    path = Path("cases/jiufengershan/quick.yaml")
+    data = load_yaml(path.read_text())
+    if water is not None:
+        data["triggers"]["water_table"] = {**data["triggers"]["water_table"], **water}
+    section = json.loads((path.parent / "section.geojson").read_text())
+    if sr_points is not None:
+        (sr,) = [f for f in section["features"] if f["properties"]["name"] == "SR"]
+        sr["geometry"]["coordinates"] = sr_points
+    (tmp_path / "section.geojson").write_text(json.dumps(section))
+    return parse_case(data, base_dir=tmp_path)
+
+
+@pytest.mark.parametrize("water, sr_points, words", [
+    ({"polyline": [[0.0, 537.4], [700.0, 300.0], [1400.0, 0.0]]}, None,
+     "the water table is a polyline"),
+    ({"dip_deg": 10.0}, None, "the water table dips 10°"),
+    ({"line": "SS"}, None, "measured from line 'SS'"),
+    (None, [[0.0, 537.4], [1400.0, 0.0], [1450.0, 0.0]], "SR is a polyline"),
+])
+def test_estimate_refused_outside_a_planar_sr_and_a_parallel_table(tmp_path, water, sr_points,
+                                                                   words):
+    from slidesim.limit_equilibrium import NotApplicable
+
+    case = _quick(tmp_path, water, sr_points)
+    with pytest.raises(NotApplicable, match=words):
+        SlabGeometry.from_case(case)
+
+
+def test_a_table_given_parallel_to_sr_is_accepted(tmp_path):
+    parallel = SlabGeometry.from_case(_quick(tmp_path, {"dip_deg": 21.0}))
+    assert parallel == SlabGeometry.from_case(_quick(tmp_path))
+
+
+def test_run_prints_why_the_estimate_is_missing():
+    from slidesim.cli_run import _le_text
+
+    summary = {"critical_water_height_le_m": None,
+               "limit_equilibrium_error": "not applicable: the water table is a polyline"}
+    text = _le_text(summary, {}, lambda v, unit="", spec=".3g": "—" if v is None else f"{v}")
+    assert text.startswith("—") and "not applicable: the water table is a polyline" in text

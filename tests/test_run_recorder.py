@@ -111,3 +111,22 @@ def test_tables_hold_the_simulation_materials(bonded):
     # densities from the disks' masses: tiny.py uses the default density
     density = res["disks/domain_density"]
     assert np.all(density > 1000) and np.isclose(density[0], density[1], rtol=1e-12)
+
+
+def test_submerged_outputs_count_only_disks_carrying_buoyancy(tmp_path):
+    """frames/submerged and series/n_submerged are the disks whose buoyancy is on: a disk below
+    the table but switched off past D_c is not counted (the registry: "carries buoyancy")."""
+    from tiny import tiny_scene
+
+    from slidesim.run import run_scene
+
+    scene = tiny_scene(duration=0.4)
+    scene.water.d_c = 1e-3  # the settling slab creeps past this at once
+    run_scene(scene, tmp_path, vtk=False, progress=False, figures=False)
+    res = read_result(tmp_path / "result.h5")
+    sim, water = scene.sim, scene.water
+    below = water.submerged(sim)
+    carrying = water.active(sim)
+    assert np.count_nonzero(below & ~carrying) > 0, "the test needs switched-off disks below"
+    np.testing.assert_array_equal(res["frames/submerged"][-1].astype(bool), carrying)
+    assert res["series/n_submerged"][-1] == np.count_nonzero(carrying)

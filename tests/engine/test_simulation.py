@@ -226,6 +226,51 @@ def test_remove_disks_keeps_bonds_and_loads_consistent():
     assert sim.bonds.n == 1
 
 
+def _propped_scene():
+    """A disk pushed to +x against a wall ``prop`` on a floor, and a second disk cemented to a
+    ``shelf`` added after the prop (its segment and group renumber when the prop goes)."""
+    sim = Simulation(dt=1e-3, solver=SolverSettings(tolerance=1e-8, max_sweeps=200))
+    sim.add_line("floor", [(-5.0, 0.0), (5.0, 0.0)])
+    sim.add_line("prop", [(0.5, 0.0), (0.5, 2.0)])
+    sim.add_line("shelf", [(9.0, 0.0), (11.0, 0.0)])
+    sim.add_domain("g", mu_s=0.0)
+    for line in ("floor", "prop"):
+        sim.set_interaction("g", line, mu_s=0.0)
+    sim.set_interaction("g", "shelf", mu_s=0.5, sigma_a=1e4)
+    sim.add_disks("g", x=[(0.0, 0.5), (10.0, 0.5)], r=0.5)
+    sim.add_load(DiskForces([0], force=(2e5, 0.0)))  # ≈ 100 m/s² on the 2 t disk
+    sim.create_bonds()
+    sim.run(steps=20)
+    return sim
+
+
+def test_remove_line_frees_what_it_held_and_keeps_the_rest():
+    sim = _propped_scene()
+    assert sim.bonds.n == 1 and abs(sim.disks.v[0, 0]) < 1e-6  # held by the prop
+    impulse_on_shelf = sim.contacts.impulse[sim.contacts.i == 1].copy()
+    sim.remove_line("prop")
+    assert sim.lines.names == ["floor", "shelf"] and sim.segments.body.tolist() == [0, 1]
+    assert sim.table.names == ["floor", "shelf", "g"] and set(sim.disks.group) == {2}
+    assert sim.bonds.n == 1 and sim.bonds.j[0] == 1  # the shelf's segment, renumbered
+    np.testing.assert_array_equal(sim.contacts.impulse[sim.contacts.i == 1], impulse_on_shelf)
+    assert len(sim.drivers) == 2 and sim.segment_force.shape == (2, 2)
+    sim.run(steps=50)
+    assert sim.disks.x[0, 0] > 0.1  # 0.5 a t² = 0.12 m: nothing holds it any more
+    assert sim.bonds.n == 1 and np.linalg.norm(sim.disks.v[1]) < 1e-6
+    sim.add_line("prop", [(0.5, 0.0), (0.5, 2.0)])  # the name is free again
+
+
+def test_remove_line_refuses_a_line_with_a_strength_attached():
+    from slidesim.loads.line_strength import LineStrength
+
+    sim = _propped_scene()
+    LineStrength("floor", residual_mu_s=0.1).attach(sim)
+    with pytest.raises(InputError, match="LineStrength acts on this line"):
+        sim.remove_line("floor")
+    with pytest.raises(KeyError, match="unknown line"):
+        sim.remove_line("nowhere")
+
+
 def test_walls_stay_effective_after_moving_along_a_periodic_box():
     """A wall that has slid by more than its overhang still holds the disks (periodic images)."""
     sim = Simulation(dt=5e-3, gravity=None, periodic_x=(0.0, 20.0))
