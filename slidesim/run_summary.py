@@ -1,7 +1,8 @@
 """summary.json of a landslide run: its keys, the definitions behind them (phases, critical
 water height, static-phase checks, energy balance) and :func:`build_summary`, which computes
 them from the result datasets. ``docs/outputs.md`` renders :data:`SUMMARY_KEYS` and
-:data:`CRITERIA_DOC` (:func:`slidesim.io.hdf5.registry_markdown`).
+:data:`CRITERIA_DOC` after the layout of result.h5 (:func:`outputs_markdown`;
+``python -m slidesim.run_summary > docs/outputs.md``).
 """
 
 from __future__ import annotations
@@ -438,3 +439,15 @@ def energy_balance(data: dict[str, np.ndarray]) -> dict[str, float] | None:
             "kinetic_energy_start_j": ke_start, "kinetic_energy_end_j": ke_end,
             "kinetic_energy_peak_j": float(np.max(data["series/kinetic_energy"])),
             "closure_relative": abs(ke_end - ke_start - wl - float(wc.sum())) / scale}
+
+
+def outputs_markdown() -> str:
+    """docs/outputs.md: the result.h5 registry, then :data:`SUMMARY_KEYS` and
+    :data:`CRITERIA_DOC`."""
+    from slidesim.io.result_layout import registry_markdown
+
+    return registry_markdown(SUMMARY_KEYS, CRITERIA_DOC)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    print(outputs_markdown(), end="")

@@ -29,7 +29,10 @@ from slidesim.engine.nlgs import MEASURES
 from slidesim.errors import InputError
 from slidesim.interactions import Interaction, InteractionTable
 from slidesim.loads.base import Gravity, Load
+from slidesim import scene_edits
+from slidesim import step as phases
 from slidesim.state import Bonds, Contacts, Disks, LineBodies, Segments
+from slidesim.step import STATE_FIELDS, StepStats  # noqa: F401  (StepStats re-exported)
 
 METHODS = ("gauss_seidel", "coloured_gauss_seidel", "mprgp")
 """Contact solvers by the name used in SolverSettings and case files."""
@@ -103,34 +106,6 @@ class SolverSettings:
                              "mprgp is a conjugate gradient already: set acceleration 'none'")
         if self.on_nonconvergence not in ("record", "raise"):
             raise InputError("solver.on_nonconvergence: use 'record' or 'raise'")
-
-
-@dataclass
-class StepStats:
-    """Statistics of one step.
-
-    sweeps: Gauss–Seidel sweeps; residual: final convergence measure; converged: bool;
-    max_overlap: m, largest overlap at the end of the step; n_contacts: pairs in the contact
-    list; n_active: contacts carrying a nonzero normal impulse; n_bonds: intact bonds;
-    n_broken: bonds broken during the step; kinetic_energy: J; max_velocity: m/s;
-    load_work: J, work of every load on the disks over the step; contact_work: J, work of the
-    contact impulses on the disks (≤ 0: dissipated; > 0: created, see
-    :func:`slidesim.step.energy`); KE⁺ − KE⁻ = load_work + contact_work.
-    """
-
-    t: float
-    sweeps: int
-    residual: float
-    converged: bool
-    max_overlap: float
-    n_contacts: int
-    n_active: int
-    n_bonds: int
-    n_broken: int
-    kinetic_energy: float
-    max_velocity: float
-    load_work: float = 0.0
-    contact_work: float = 0.0
 
 
 @dataclass
@@ -318,15 +293,13 @@ class Simulation:
         name is free again). A load or contact modifier that acts on the line (its ``line``
         attribute names it, e.g. a :class:`~slidesim.loads.line_strength.LineStrength`) must
         be removed first: :class:`InputError` otherwise."""
-        from slidesim.scene_edits import remove_line
-
         body = self.line_index(name)
         users = [type(o).__name__ for o in (*self.loads, *self.contact_modifiers)
                  if getattr(o, "line", None) == name]
         if users:
             raise InputError(f"remove_line({name!r}): {', '.join(sorted(set(users)))} acts on "
                              "this line; remove it from sim.loads and sim.contact_modifiers first")
-        remove_line(self, body)
+        scene_edits.remove_line(self, body)
 
     def line_index(self, name: str) -> int:
         try:
@@ -376,22 +349,16 @@ class Simulation:
         disks on a line gives A* ≈ σ_a, SPEC §3). Pairs of different domains have σ_a = 0 by
         default. Existing bonds are kept. Returns the number of bonds created.
         """
-        from slidesim.scene_edits import create_bonds
-
-        return create_bonds(self)
+        return scene_edits.create_bonds(self)
 
     def remove_disks(self, mask) -> int:
         """Remove the disks where ``mask`` is true (erosion); returns how many."""
-        from slidesim.scene_edits import remove_disks
-
-        return remove_disks(self, np.asarray(mask, bool))
+        return scene_edits.remove_disks(self, np.asarray(mask, bool))
 
     # ------------------------------------------------------------------ running
     def step(self) -> StepStats:
         """Advance one time step (the phases of :func:`slidesim.step.step`)."""
-        from slidesim.step import step
-
-        stats = step(self)
+        stats = phases.step(self)
         if not stats.converged:
             self.nonconverged_steps += 1
             if self.nonconverged_steps == 1:
@@ -444,8 +411,6 @@ class Simulation:
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict[str, np.ndarray]:
         """Every dynamic array needed to continue bit-for-bit (with the same static scene)."""
-        from slidesim.step import STATE_FIELDS
-
         out = {}
         for owner, names in STATE_FIELDS.items():
             obj = getattr(self, owner)
@@ -457,8 +422,6 @@ class Simulation:
         return out
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
-        from slidesim.step import STATE_FIELDS
-
         for owner, names in STATE_FIELDS.items():
             obj = getattr(self, owner)
             for name in names:

@@ -10,6 +10,8 @@ kernels they call live in :mod:`slidesim.engine`. To change the order or add a p
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from slidesim.engine import bonds as bond_kernels
@@ -28,6 +30,35 @@ STATE_FIELDS = {
     "contacts": ("i", "j", "kind", "key", "normal", "gap", "shift", "impulse", "mu_s", "mu_r",
                  "bond"),
 }
+
+
+
+@dataclass
+class StepStats:
+    """Statistics of one step.
+
+    sweeps: Gauss–Seidel sweeps; residual: final convergence measure; converged: bool;
+    max_overlap: m, largest overlap at the end of the step; n_contacts: pairs in the contact
+    list; n_active: contacts carrying a nonzero normal impulse; n_bonds: intact bonds;
+    n_broken: bonds broken during the step; kinetic_energy: J; max_velocity: m/s;
+    load_work: J, work of every load on the disks over the step; contact_work: J, work of the
+    contact impulses on the disks (≤ 0: dissipated; > 0: created, see
+    :func:`slidesim.step.energy`); KE⁺ − KE⁻ = load_work + contact_work.
+    """
+
+    t: float
+    sweeps: int
+    residual: float
+    converged: bool
+    max_overlap: float
+    n_contacts: int
+    n_active: int
+    n_bonds: int
+    n_broken: int
+    kinetic_energy: float
+    max_velocity: float
+    load_work: float = 0.0
+    contact_work: float = 0.0
 
 
 def step(sim):
@@ -276,8 +307,6 @@ def break_bonds(sim) -> int:
 
 def record(sim, sweeps, residual, converged, n_broken, work=(0.0, 0.0)):
     """Step statistics; divergence (NaN, runaway speed, too large a step) is raised here."""
-    from slidesim.simulation import StepStats
-
     disks, c = sim.disks, sim.contacts
     speed2 = np.einsum("ij,ij->i", disks.v, disks.v)
     max_velocity = float(np.sqrt(speed2.max())) if disks.n else 0.0

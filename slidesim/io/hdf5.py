@@ -4,7 +4,7 @@ Every dataset the writer may create is declared once in
 :data:`slidesim.io.result_layout.FIELDS` with its units, shape and description (STYLE habit
 8); the writer copies them into the ``units`` and ``description`` attributes, and
 ``docs/outputs.md`` is generated from the same registry (:func:`registry_markdown`,
-``python -m slidesim.io.hdf5``). Paths with ``{line}`` are repeated for every named line of the
+``python -m slidesim.run_summary``). Paths with ``{line}`` are repeated for every named line of the
 section. The root carries the case file text, the software version and the format version.
 
 Every axis is a named dimension (:data:`DIMENSIONS`): the writer makes ``frames/time`` and
@@ -256,6 +256,3 @@ def read_result(path: str | Path) -> Result:
     """Open a ``result.h5`` (see :class:`Result`)."""
     return Result(path)
 
-
-if __name__ == "__main__":  # pragma: no cover
-    print(registry_markdown(), end="")

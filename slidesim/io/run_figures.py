@@ -23,42 +23,13 @@ from pathlib import Path
 
 import numpy as np
 
+from slidesim.io.figure_output import (  # noqa: F401  (DPI re-exported)
+    DEFAULT_FORMATS, DPI, FORMATS, pyplot, save_figure)
+
 PHASE_COLOURS = {"static": "#dddddd", "destabilisation": "#ffe9a8", "triggering": "#ffc48a",
                  "propagation": "#f59c9c"}
-DPI = 200
-"""Resolution of the PNGs, dots per inch."""
-FORMATS = ("png", "pdf", "svg")
-"""File formats a figure can be written in."""
-DEFAULT_FORMATS = ("png", "pdf")
 MN = 1e6
 """N per MN."""
-
-
-def _plt():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
-def _save(fig, path: Path, formats=DEFAULT_FORMATS) -> list[Path]:
-    """Write ``fig`` as ``path`` with each suffix of ``formats`` atomically and close it."""
-    from slidesim.io.atomic import atomic_path
-
-    plt = _plt()
-    written = []
-    try:
-        for fmt in formats:
-            target = Path(path).with_suffix(f".{fmt}")
-            with atomic_path(target) as tmp:
-                fig.savefig(tmp, dpi=DPI, format=fmt, metadata=None if fmt != "pdf" else
-                            {"Creator": "slidesim"})
-            written.append(target)
-    finally:
-        plt.close(fig)
-    return written
 
 
 def _fmt(value, spec: str, unit: str = "") -> str:
@@ -151,7 +122,7 @@ def _robust_limits(values: list[np.ndarray]) -> tuple[float, float, float]:
 
 def boundary_forces(res, path: Path, formats=DEFAULT_FORMATS) -> list[Path]:
     """Thesis fig. 5.11 (module docstring)."""
-    plt = _plt()
+    plt = pyplot()
     t = res["series/time"]
     summary = res.summary
     phases = summary.get("phases") or {}
@@ -253,13 +224,13 @@ def boundary_forces(res, path: Path, formats=DEFAULT_FORMATS) -> list[Path]:
     axw.grid(alpha=0.3)
     fig.suptitle("Forces on the rupture surface and the frontal buttress (per metre of slice)",
                  fontsize=11)
-    return _save(fig, path, formats)
+    return save_figure(fig, path, formats)
 
 
 def deposit_profile(res, path: Path, formats=DEFAULT_FORMATS) -> list[Path]:
     from slidesim.analysis.runout import thickness_profile
 
-    plt = _plt()
+    plt = pyplot()
     r = res["disks/radius"]
     domain = res["disks/domain"]
     names = [str(s) for s in res["disks/domain_names"]]
@@ -287,11 +258,11 @@ def deposit_profile(res, path: Path, formats=DEFAULT_FORMATS) -> list[Path]:
     ax2.legend(fontsize=7, ncol=len(names))
     ax2.grid(alpha=0.3)
     fig.tight_layout()
-    return _save(fig, path, formats)
+    return save_figure(fig, path, formats)
 
 
 def energy(res, path: Path, formats=DEFAULT_FORMATS) -> list[Path]:
-    plt = _plt()
+    plt = pyplot()
     t = res["series/time"]
     fig, axes = plt.subplots(3, 1, figsize=(10, 7), sharex=True)
     axes[0].semilogy(t, np.maximum(res["series/kinetic_energy"], 1e-3))
@@ -310,7 +281,7 @@ def energy(res, path: Path, formats=DEFAULT_FORMATS) -> list[Path]:
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    return _save(fig, path, formats)
+    return save_figure(fig, path, formats)
 
 
 

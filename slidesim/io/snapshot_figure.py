@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from slidesim.io.run_figures import DEFAULT_FORMATS, _plt, _save
+from slidesim.io.figure_output import DEFAULT_FORMATS, pyplot, save_figure
 
 WEAKENED_COLOUR = (0.85, 0.0, 0.85, 1.0)
 WATER_COLOUR = "#00a6ff"
@@ -114,7 +114,7 @@ def snapshots(res, path: Path, formats=DEFAULT_FORMATS) -> list[Path]:
 
     from slidesim.analysis.runout import ground_height
 
-    plt = _plt()
+    plt = pyplot()
     frames = snapshot_frames(res)
     r = res["disks/radius"]
     domain = res["disks/domain"]
@@ -183,4 +183,4 @@ def snapshots(res, path: Path, formats=DEFAULT_FORMATS) -> list[Path]:
         ax.set_xlabel("x (m, along the slide direction)", fontsize=8)
     fig.suptitle("The slide from its initial position to its deposit, disks coloured by layer "
                  "(cf. thesis fig. 5.10)", fontsize=10)
-    return _save(fig, path, formats)
+    return save_figure(fig, path, formats)

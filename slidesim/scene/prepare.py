@@ -44,7 +44,7 @@ from slidesim.scene.build import build_simulation
 from slidesim.scene.deposition import Packing, deposit
 from slidesim.scene.relax import (RelaxationCriterion, RelaxationNotReachedError,
                                   RelaxationWarning, SlopeRelaxation, bond_counts, relax_slope)
-from slidesim.scene.sizes import SieveCurve, UniformByNumber, UniformByVolume
+from slidesim.scene.sizes import size_distributions  # noqa: F401  (re-exported)
 
 PREPARE_FORMAT = 5
 """Bumped when the preparation procedure or the cache file layout changes."""
@@ -100,20 +100,6 @@ class PreparedScene:
 
 
 # ------------------------------------------------------------------------------ pieces
-def size_distributions(case) -> dict:
-    """Domain name → size distribution of its material (``materials.*.grains``)."""
-    out = {}
-    for domain, material in case.domain_materials.items():
-        g = case.materials[material].grains
-        if g.law == "uniform_volume":
-            out[domain] = UniformByVolume(g.d_min_m, g.d_max_m)
-        elif g.law == "uniform_number":
-            out[domain] = UniformByNumber(g.d_min_m, g.d_max_m)
-        else:
-            out[domain] = SieveCurve([row[0] for row in g.sieve], [row[1] for row in g.sieve])
-    return out
-
-
 def deposition_seed(case) -> int:
     seed = case.run.preparation.deposition.seed
     return int(case.run.seed if seed is None else seed)

@@ -69,7 +69,7 @@ def _duration(s: float) -> str:
 
 def estimate(case) -> SizeEstimate:
     """The size of a validated case (its section loaded: ``case.cross_section``)."""
-    from slidesim.scene.prepare import size_distributions
+    from slidesim.scene.sizes import size_distributions
 
     dists = size_distributions(case)
     n = 0.0

@@ -174,3 +174,17 @@ class SieveCurve(_Distribution):
     def mean_area_by_number(self) -> float:
         d = self.diameters
         return float(0.25 * math.pi * np.sum(self._number_weight * d[:-1] * d[1:]))
+
+
+def size_distributions(case) -> dict:
+    """Domain name → size distribution of its material (``materials.*.grains``)."""
+    out = {}
+    for domain, material in case.domain_materials.items():
+        g = case.materials[material].grains
+        if g.law == "uniform_volume":
+            out[domain] = UniformByVolume(g.d_min_m, g.d_max_m)
+        elif g.law == "uniform_number":
+            out[domain] = UniformByNumber(g.d_min_m, g.d_max_m)
+        else:
+            out[domain] = SieveCurve([row[0] for row in g.sieve], [row[1] for row in g.sieve])
+    return out

@@ -11,7 +11,7 @@ import pytest
 
 from slidesim.errors import InputError
 
-from slidesim.io.hdf5 import FIELDS, ROOT_ATTRS, field_for, read_result, registry_markdown
+from slidesim.io.hdf5 import FIELDS, ROOT_ATTRS, field_for, read_result
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -91,9 +91,11 @@ def test_not_a_result_file(tmp_path):
 
 def test_docs_outputs_is_generated_from_the_registry():
     doc = (ROOT / "docs" / "outputs.md").read_text(encoding="utf-8")
-    assert doc == registry_markdown(), (
+    from slidesim.run_summary import outputs_markdown
+
+    assert doc == outputs_markdown(), (
         "docs/outputs.md is out of date: regenerate with "
-        "`python -m slidesim.io.hdf5 > docs/outputs.md`")
+        "`python -m slidesim.run_summary > docs/outputs.md`")
 
 
 @pytest.mark.parametrize("n", [10, 5000], ids=["contiguous", "compressed"])

@@ -31,11 +31,11 @@ def _texts_and_axes(monkeypatch, draw):
     from slidesim.io import run_figures
 
     kept = {}
-    monkeypatch.setattr(run_figures, "_save", lambda fig, path, formats=(): kept.setdefault(
+    monkeypatch.setattr(run_figures, "save_figure", lambda fig, path, formats=(): kept.setdefault(
         "fig", fig) and [])
     import slidesim.io.snapshot_figure as snap
 
-    monkeypatch.setattr(snap, "_save", run_figures._save)
+    monkeypatch.setattr(snap, "save_figure", run_figures.save_figure)
     draw()
     fig = kept["fig"]
     texts = [t.get_text() for t in fig.findobj(plt.Text)]

@@ -70,7 +70,7 @@ def test_other_lines_untouched_and_from_case():
 
 
 def test_slip_weakening_verification_case():
-    from slidesim.loads.verification_cases import case_slip_weakening
+    from slidesim.verification_loads import case_slip_weakening
 
     rows = case_slip_weakening()
     assert all(r.passed for r in rows), rows

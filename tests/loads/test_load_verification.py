@@ -1,5 +1,5 @@
 from slidesim import verification
-from slidesim.loads import verification_cases
+from slidesim import verification_loads as verification_cases
 
 
 def test_buoyancy_case_passes_and_is_registered():

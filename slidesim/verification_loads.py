@@ -1,6 +1,5 @@
-"""Verification cases of the loads (INTERFACES.md § verification): buoyancy of a submerged
-disk, slip weakening switching at D_c. Importing this module registers them in
-:data:`slidesim.verification.CASES`.
+"""The loads' cases of the analytic verification suite (:mod:`slidesim.verification`):
+buoyancy of a submerged disk, slip weakening switching at D_c.
 """
 
 from __future__ import annotations
@@ -13,15 +12,7 @@ from slidesim.loads.base import DiskForces
 from slidesim.loads.line_strength import LineStrength
 from slidesim.loads.water_table import GAMMA_W, HeightSchedule, PlaneTable, WaterTable
 from slidesim.simulation import Simulation, SolverSettings
-from slidesim.verification import (
-    DENSITY,
-    RADIUS,
-    CaseResult,
-    G,
-    _result,
-    incline_scene,
-    register,
-)
+from slidesim.verification_engine import DENSITY, RADIUS, CaseResult, G, _result, incline_scene
 
 
 def _incline_scene(angle_deg: float, mu_s: float, mu_r: float, dt: float = 1e-3):
@@ -31,7 +22,6 @@ def _incline_scene(angle_deg: float, mu_s: float, mu_r: float, dt: float = 1e-3)
     return sim, down, up
 
 
-@register("buoyancy")
 def case_buoyancy() -> list[CaseResult]:
     """A disk on a floor under a table rising 0 → 3 m in 1 s: the floor force is the weight
     while dry and weight − V γ_w once submerged; on a 20° incline with a table parallel to it,
@@ -78,7 +68,6 @@ def case_buoyancy() -> list[CaseResult]:
     return rows
 
 
-@register("slip_weakening")
 def case_slip_weakening() -> list[CaseResult]:
     """A block-like disk (rolling blocked) on a 20° line with μ₀ = 0.5 > tan θ = 0.364 > μ_c =
     0.1, pushed downslope by a constant force (0.2 m g on top of the deficit): it slides with
@@ -111,3 +100,7 @@ def case_slip_weakening() -> list[CaseResult]:
                         G * (math.sin(theta) - mu_c * math.cos(theta)) + push / mass, a_after,
                         0.01, "relative", relative=True))
     return rows
+
+
+LOAD_CASES = {"buoyancy": case_buoyancy, "slip_weakening": case_slip_weakening}
+"""The loads' cases by name, in the order the suite runs them."""
