@@ -34,6 +34,7 @@ import numpy as np
 from slidesim import step as phases
 from slidesim.packing import settled_pile
 from slidesim.bench_defaults import SIZES, SOLVERS
+from slidesim.loads.base import GRAVITY_M_S2
 from slidesim.simulation import SolverSettings
 
 DT = 1e-3
@@ -183,7 +184,7 @@ def _settled_start(n: int, seed: int, settle_steps: int, steps_at_1e3: int, cold
     start = sim.state_dict()
     if cold_start:
         start["contacts.impulse"][:] = 0.0
-    return sim, start, float(np.sum(sim.disks.mass)) * 9.81
+    return sim, start, float(np.sum(sim.disks.mass)) * GRAVITY_M_S2
 
 
 def _steps_from(sim, start: dict, settings: SolverSettings, steps: int):

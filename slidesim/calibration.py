@@ -201,11 +201,11 @@ def write_table_atomic(table: dict, path) -> None:
     """Write the table atomically (:mod:`slidesim.io.atomic`): a reader (or an interrupted
     sweep) never sees a half-written table."""
     from slidesim.io.atomic import write_text
-    from slidesim.labtests.mohr_coulomb import _finite
+    from slidesim.io.finite_json import finite
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(_finite(table), indent=1, allow_nan=False)
+    text = json.dumps(finite(table), indent=1, allow_nan=False)
     write_text(path, text)
 
 

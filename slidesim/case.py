@@ -30,11 +30,9 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
 
 from slidesim import __version__
+from slidesim.loads.base import GRAVITY_M_S2
 from slidesim.strict_types import Flag, Integer, Number
 from slidesim.yaml_input import YamlInputError, load_yaml
-
-GRAVITY_M_S2 = 9.81
-"""Gravity used by the Δt criterion (m/s²)."""
 
 DT_SAFETY = 0.05
 """Δt criterion: dt ≤ DT_SAFETY·sqrt(r_min/g), i.e. g·dt² ≤ 0.0025·r_min over one step."""

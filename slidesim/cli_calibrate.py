@@ -14,7 +14,7 @@ import warnings
 
 import click
 
-from slidesim.cli_guard import EXIT_FAILED, FiniteFloat, emit_error, guarded
+from slidesim.cli_guard import EXIT_FAILED, EXIT_OK, FiniteFloat, emit_error, guarded
 from slidesim.errors import InputError
 
 
@@ -73,7 +73,7 @@ def sweep_command(spec_path, out_path, scheduler, n_workers, retry_failed, as_js
     else:
         click.echo(f"{report.computed} computed, {report.skipped} skipped, {report.failed} failed "
                    f"on {report.scheduler} in {report.wall_time_s:.0f} s; table {out_path}")
-    sys.exit(1 if report.failed else 0)
+    sys.exit(EXIT_FAILED if report.failed else EXIT_OK)
 
 
 def _fmt(q: str, v) -> str:

@@ -9,9 +9,7 @@ import click
 import yaml
 
 from slidesim.case import CaseError, case_cache_key, load_case
-from slidesim.cli_guard import guarded
-
-EXIT_BAD_INPUT = 2
+from slidesim.cli_guard import EXIT_BAD_INPUT, guarded
 
 
 @click.command("check")

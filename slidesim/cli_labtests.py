@@ -75,7 +75,7 @@ def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, st
         run_series,
         write_outputs,
     )
-    from slidesim.labtests.mohr_coulomb import _finite
+    from slidesim.io.finite_json import finite
     from slidesim.labtests.sample import make_sample
 
     p = _pressures(pressures)
@@ -124,7 +124,7 @@ def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, st
                                             / len(summaries)),
                    "inertial_number_max": max(s["inertial_number_max"] for s in summaries)}
     summary["wall_time_s"] = time.perf_counter() - start
-    summary = _finite(summary)
+    summary = finite(summary)
     Path(out_dir).mkdir(parents=True, exist_ok=True)
     write_text(Path(out_dir) / "summary.json", json.dumps(summary, indent=2, allow_nan=False))
     if as_json:

@@ -47,8 +47,8 @@ import shapely
 from scipy.optimize import brentq
 
 from slidesim.errors import InputError
+from slidesim.loads.base import GRAVITY_M_S2 as G
 
-G = 9.81
 GAMMA_W = 9810.0
 SOLID_FRACTION = 0.84
 """Default solid fraction ν of a relaxed polydisperse packing (SPEC §6)."""

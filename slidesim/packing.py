@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from slidesim.errors import InputError
+from slidesim.loads.base import DOWNWARD_GRAVITY
 
 @njit(cache=True)
 def _free(px, py, r, cand, nc, x, rad, left, right):
@@ -273,7 +274,7 @@ def settled_pile(n: int, d_min: float = 0.8, d_max: float = 1.2, *, width: float
                  seed: int = 0, mu_s: float = 0.5, mu_r: float = 0.0, sigma_a: float = 0.0,
                  wall_mu_s: float | None = None, dt: float | None = None, theta: float = 0.5,
                  solver=None, settle_steps: int = 0, density: float = 2600.0,
-                 gravity=(0.0, -9.81)):
+                 gravity=DOWNWARD_GRAVITY):
     """A :class:`~slidesim.simulation.Simulation` of a :func:`dense_packing` in a box.
 
     The box is three lines: ``floor`` (y = 0), ``left`` (x = 0) and ``right`` (x = width), as

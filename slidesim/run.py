@@ -40,6 +40,7 @@ from slidesim.case import canonical_sha256
 from slidesim.errors import InputError, RelaxationFailedError, SolverDivergedError
 from slidesim.io import checkpoint
 from slidesim.io.atomic import write_text
+from slidesim.io.finite_json import finite
 from slidesim.run_recorder import Recorder
 from slidesim.run_summary import (  # noqa: F401  (re-exported: tests, docs)
     CRITERIA_DOC,
@@ -49,7 +50,6 @@ from slidesim.run_summary import (  # noqa: F401  (re-exported: tests, docs)
     PROPAGATION_SPEED_M_S,
     SMOOTHING_S,
     SUMMARY_KEYS,
-    _finite,
     _solid_fraction,
     build_summary,
     energy_balance,
@@ -343,7 +343,7 @@ def _write_diverged_outputs(scene: RunScene, recorder: "Recorder", out: Path, wa
         _write_outputs(scene, recorder, out, "diverged", wall, steps_done, False, False,
                        {**extra, "outputs_error": outputs_error})
     except Exception as exc:  # noqa: BLE001
-        summary = _finite({"status": "diverged", "n_steps": steps_done, "wall_time_s": wall,
+        summary = finite({"status": "diverged", "n_steps": steps_done, "wall_time_s": wall,
                            "case": scene.case_path or None, "result_file": None,
                            "figures": [], "vtk": None, **extra,
                            "outputs_error": f"{outputs_error}; then {type(exc).__name__}: {exc}"})
@@ -412,7 +412,7 @@ def _write_outputs(scene: RunScene, recorder: Recorder, out: Path, status: str, 
     for name, (_, pts) in scene.lines.items():
         data[f"section/lines/{name}"] = np.asarray(pts, float)
     summary = build_summary(scene, data, status, wall, steps_done)
-    summary.update(_finite(extra))
+    summary.update(finite(extra))
     result_path = out / RESULT_NAME
     summary["result_file"] = str(result_path)
     fig_paths: list[Path] = []
@@ -651,23 +651,6 @@ def relaxation_failure(relaxation) -> str:
             f"of run.preparation.relaxation before its criterion: " + "; ".join(missed)
             + ". Raise run.preparation.relaxation.max_time_s or loosen the criterion, or set "
             "run.preparation.relaxation.allow_unrelaxed: true to run from the unrelaxed scene")
-
-
-def _report_dict(report) -> Any:
-    if report is None:
-        return None
-    if isinstance(report, dict):
-        return report
-    if hasattr(report, "as_dict"):
-        return report.as_dict()
-    if hasattr(report, "__dataclass_fields__"):
-        from dataclasses import asdict
-
-        try:
-            return asdict(report)
-        except TypeError:
-            return str(report)
-    return str(report)
 
 
 _LAST_PRINT = [0.0]

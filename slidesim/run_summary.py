@@ -7,10 +7,11 @@ them from the result datasets. ``docs/outputs.md`` renders :data:`SUMMARY_KEYS` 
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from slidesim.io.finite_json import finite
 
 if TYPE_CHECKING:
     from slidesim.run import RunScene
@@ -302,22 +303,6 @@ def _sr_mobilisation(T, N, level, mu_sr, i0, i1, t, dt) -> dict[str, Any]:
     return out
 
 
-def _finite(obj):
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    if isinstance(obj, np.ndarray):
-        return _finite(obj.tolist())
-    return obj
-
-
 def build_summary(scene: RunScene, data: dict[str, np.ndarray], status: str, wall: float,
                   steps_done: int) -> dict:
     """summary.json content (keys in :data:`SUMMARY_KEYS`) from the result datasets."""
@@ -342,7 +327,7 @@ def build_summary(scene: RunScene, data: dict[str, np.ndarray], status: str, wal
     mu_sr = next((scene.line_friction.get(n) for n, (role, _) in scene.lines.items()
                   if role == "rupture_surface"), None)
     k = int(np.argmax(vmax)) if len(vmax) else 0
-    return _finite({
+    return finite({
         "status": status,
         "error": None,
         "outputs_error": None,

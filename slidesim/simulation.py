@@ -28,7 +28,7 @@ from slidesim.engine.detect import Detector
 from slidesim.engine.nlgs import MEASURES
 from slidesim.errors import InputError
 from slidesim.interactions import Interaction, InteractionTable
-from slidesim.loads.base import Gravity, Load
+from slidesim.loads.base import DOWNWARD_GRAVITY, Gravity, Load
 from slidesim import scene_edits
 from slidesim import step as phases
 from slidesim.state import Bonds, Contacts, Disks, LineBodies, Segments
@@ -183,7 +183,7 @@ class Simulation:
     """
 
     def __init__(self, dt: float, theta: float = 0.5, solver: SolverSettings | None = None,
-                 gravity=(0.0, -9.81), periodic_x: tuple[float, float] | None = None,
+                 gravity=DOWNWARD_GRAVITY, periodic_x: tuple[float, float] | None = None,
                  alert_distance: float | None = None, max_velocity: float = 1e3,
                  default_interaction: Interaction | None = None):
         if not (dt > 0 and np.isfinite(dt)):

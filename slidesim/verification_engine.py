@@ -22,9 +22,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from slidesim.loads.base import GRAVITY_M_S2 as G
 from slidesim.simulation import Simulation, SolverSettings
 
-G = 9.81
 RADIUS = 0.5
 DENSITY = 2600.0
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import click
 import pytest
@@ -183,3 +184,22 @@ def test_a_near_zero_limit_equilibrium_height_is_explained():
     assert "0.0 m with the model's toe (95 MN), which barely holds the dry slab" in text
     assert "22.5 m with the DEM's measured toe (183 MN)" in text
     assert "barely" not in _le_text({"critical_water_height_le_m": 12.0}, le, fmt)
+
+
+def test_exit_codes_are_defined_once():
+    """Only cli_guard defines EXIT_* codes; no module exits with a number written in it."""
+    import ast
+
+    package = Path(__file__).resolve().parents[1] / "slidesim"
+    defined, literal = [], []
+    for path in package.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Assign):
+                names = [t.id for t in node.targets if isinstance(t, ast.Name)]
+                defined += [(path.name, n) for n in names if n.startswith("EXIT_")]
+            if (isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute)
+                    and node.func.attr == "exit" and node.args):
+                constants = [n for n in ast.walk(node.args[0]) if isinstance(n, ast.Constant)]
+                literal += [(path.name, node.lineno) for n in constants if isinstance(n.value, int)]
+    assert {module for module, _ in defined} == {"cli_guard.py"}
+    assert literal == []

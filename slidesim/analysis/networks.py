@@ -13,13 +13,21 @@ POPULATIONS = ("s-nr", "ns-r", "s-r", "ns-nr")
 MOBILISED = 1.0 - 1e-6
 
 
-def coordination_number(sim, walls: bool = True) -> float:
-    """Z = 2 N_c / N_p over the force-bearing contacts (a wall contact counts once for its disk)."""
-    g = contact_geometry(sim, walls=walls)
-    if sim.disks.n == 0:
+def coordination_number(sim, walls: bool = True, compressive: bool = False) -> float:
+    """The one coordination number of slidesim: Z = (2 N_dd + N_dl) / n, a disk–disk contact
+    counted at both disks and a wall contact once for its disk (``walls=False``: not at all).
+
+    The contacts counted are the force-bearing ones: any nonzero impulse (a bonded contact in
+    traction included), or with ``compressive`` only those pressed together, N > 0 (the
+    load-bearing contacts of a relaxation report, :mod:`slidesim.scene.relax`)."""
+    c = sim.contacts
+    if sim.disks.n == 0 or c.n == 0:
         return 0.0
-    dd = g.kind == DISK_DISK
-    return float((2 * np.count_nonzero(dd) + np.count_nonzero(~dd)) / sim.disks.n)
+    counted = c.impulse[:, 0] > 0 if compressive else np.any(c.impulse != 0.0, axis=1)
+    dd = c.kind == DISK_DISK
+    n_dd = np.count_nonzero(counted & dd)
+    n_dl = np.count_nonzero(counted & ~dd) if walls else 0
+    return float((2 * n_dd + n_dl) / sim.disks.n)
 
 
 def populations(geometry: ContactGeometry) -> dict[str, np.ndarray]:

@@ -2,7 +2,6 @@
 particle membranes, periodic simple shear, Mohr–Coulomb envelopes."""
 
 from slidesim.labtests.mohr_coulomb import Envelope, fit_envelope
-from slidesim.labtests.sample import Sample, deposit_lowest, make_sample, uniform_by_volume
+from slidesim.labtests.sample import Sample, deposit_lowest, make_sample
 
-__all__ = ["Envelope", "fit_envelope", "Sample", "deposit_lowest", "make_sample",
-           "uniform_by_volume"]
+__all__ = ["Envelope", "fit_envelope", "Sample", "deposit_lowest", "make_sample"]

@@ -24,9 +24,9 @@ import numba as nb
 import numpy as np
 
 from slidesim.io.atomic import write_text
+from slidesim.io.finite_json import finite
 from slidesim.labtests.mohr_coulomb import (
     Envelope,
-    _finite,
     envelope_line,
     fit_envelope,
 )
@@ -636,7 +636,7 @@ def write_outputs(series: BiaxialSeries, out, extra: dict | None = None) -> dict
                 ds = g.create_dataset(name, data=data)
                 ds.attrs["units"] = units
                 ds.attrs["description"] = info
-    json_summary = _finite(json.loads(json.dumps(summary, default=float)))
+    json_summary = finite(json.loads(json.dumps(summary, default=float)))
     write_text(out / "summary.json", json.dumps(json_summary, indent=2, allow_nan=False))
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))

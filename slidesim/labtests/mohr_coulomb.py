@@ -69,14 +69,3 @@ def fit_envelope(sigma1, sigma2) -> Envelope:
 def envelope_line(envelope: Envelope, sigma) -> np.ndarray:
     """τ = c + σ tan φ at the normal stresses ``sigma`` (N/m), for plotting."""
     return envelope.cohesion + np.asarray(sigma, float) * math.tan(math.radians(envelope.phi_deg))
-
-
-def _finite(value):
-    """JSON-ready copy: non-finite floats (an undefined fit) become None."""
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_finite(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value

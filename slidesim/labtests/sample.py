@@ -10,7 +10,7 @@ Two stages:
    ν ≈ 0.84, Z ≈ 3.9 this way.
 
 Diameters are drawn "uniform by volume fraction" on [d_min, d_max] (SPEC §1): the number density
-is ∝ d⁻², sampled by inverse CDF in :func:`uniform_by_volume`.
+is ∝ d⁻², sampled by inverse CDF in :class:`~slidesim.scene.sizes.UniformByVolume`.
 """
 
 from __future__ import annotations
@@ -21,27 +21,12 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-
-def uniform_by_volume(n: int, d_min: float, d_max: float, rng: np.random.Generator) -> np.ndarray:
-    """(n,) diameters, m, with cumulative area fraction linear in d (number density ∝ d⁻²).
-
-    Inverse CDF of F_N(d) = (1/d_min − 1/d) / (1/d_min − 1/d_max).
-    """
-    if not (0 < d_min < d_max):
-        raise ValueError(f"need 0 < d_min < d_max, got {d_min}, {d_max}")
-    u = rng.random(int(n))
-    a, b = 1.0 / d_min, 1.0 / d_max
-    return 1.0 / (a - u * (a - b))
+from slidesim.scene.sizes import UniformByVolume
 
 
 def mean_diameter(d_min: float, d_max: float) -> float:
-    """⟨d⟩ by number of :func:`uniform_by_volume`, m: ln(d_max/d_min) / (1/d_min − 1/d_max)."""
-    return math.log(d_max / d_min) / (1.0 / d_min - 1.0 / d_max)
-
-
-def mean_disk_area(d_min: float, d_max: float) -> float:
-    """⟨π d²/4⟩ by number of :func:`uniform_by_volume`, m²: π d_min d_max / 4."""
-    return 0.25 * math.pi * d_min * d_max
+    """⟨d⟩ by number of :class:`~slidesim.scene.sizes.UniformByVolume`, m."""
+    return UniformByVolume(d_min, d_max).mean_diameter_by_number()
 
 
 # ----------------------------------------------------------------------- geometric deposition
@@ -162,7 +147,7 @@ relaxes in fewer steps (the sample is then tested at any p)."""
 
 
 @dataclass
-class RelaxationReport:
+class SampleRelaxationReport:
     """How the frictionless relaxation ended (docs/labtests.md, "Sample preparation").
 
     The **static criterion** is checked over the last ``window_s`` of *plain* NSCD (no
@@ -199,7 +184,7 @@ class Sample:
     """A relaxed sample in a box: centres x (n, 2) m, radii r (n,) m, the box
     (x0, x1, y0, y1) m at the end of the relaxation, its solid fraction ν and mean
     coordination Z (contacts with a nonzero normal force, walls included), and the
-    :class:`RelaxationReport`."""
+    :class:`SampleRelaxationReport`."""
 
     x: np.ndarray
     r: np.ndarray
@@ -207,7 +192,7 @@ class Sample:
     solid_fraction: float
     coordination: float
     relax_time_s: float
-    report: RelaxationReport | None = None
+    report: SampleRelaxationReport | None = None
 
 
 def nonrattler_coordination(sim, min_contacts: int = 3) -> tuple[float, float]:
@@ -249,7 +234,7 @@ def make_sample(n: int, aspect: float = 2.0, d_min: float = 1.0, d_max: float = 
     Two stages: (1) ``damped_time`` s with a global viscous damping of time constant
     ``damping_time`` s (disk and wall velocities × e^(−Δt/τ) after each step: the packing
     compacts without the slow collective sloshing of an undamped frictionless sample); (2) plain
-    NSCD until the static criterion of :class:`RelaxationReport` has held over ``window`` s, or
+    NSCD until the static criterion of :class:`SampleRelaxationReport` has held over ``window`` s, or
     ``max_time`` s in all. With ``periodic`` the box is periodic in x (for simple shear).
 
     Times left at None are set in units of T = ⟨d⟩√(ρ/p) (thesis 3.7): dt = 0.1 T,
@@ -268,7 +253,7 @@ def make_sample(n: int, aspect: float = 2.0, d_min: float = 1.0, d_max: float = 
     window = 10 * unit if window is None else window
     max_time = 170 * unit if max_time is None else max_time
     rng = np.random.default_rng(seed)
-    d = uniform_by_volume(n, d_min, d_max, rng)
+    d = UniformByVolume(d_min, d_max).sample(n, rng)
     area = float(np.sum(0.25 * np.pi * d**2))
     width = math.sqrt(area / 0.8 / aspect)
     x = deposit_lowest(d, width)
@@ -345,7 +330,7 @@ def make_sample(n: int, aspect: float = 2.0, d_min: float = 1.0, d_max: float = 
     box = box_now()
     solid = float(disk_area / ((box[1] - box[0]) * (box[3] - box[2])))
     z_nr, rattlers = nonrattler_coordination(sim)
-    report = RelaxationReport(
+    report = SampleRelaxationReport(
         reached=reached, damped_time_s=float(damped_time), window_s=float(window),
         total_time_s=float(sim.t), wall_balance=float(w[:, 0].max()),
         solid_fraction_drift=float(np.ptp(w[:, 1])), kinetic_energy_ratio=float(w[:, 2].max()),

@@ -39,7 +39,7 @@ from slidesim.analysis.stress import (
     stress_tensor,
 )
 from slidesim.io.atomic import write_text
-from slidesim.labtests.mohr_coulomb import _finite
+from slidesim.io.finite_json import finite
 from slidesim.labtests.sample import Sample
 
 
@@ -254,7 +254,7 @@ def write_outputs(result: ShearResult, out, extra: dict | None = None) -> dict:
             ds = f.create_dataset(name, data=values)
             ds.attrs["units"] = units
             ds.attrs["description"] = info
-    data = _finite(json.loads(json.dumps(data, default=float)))
+    data = finite(json.loads(json.dumps(data, default=float)))
     write_text(out / "summary.json", json.dumps(data, indent=2, allow_nan=False))
 
     fig, ax = plt.subplots(figsize=(6, 4))

@@ -14,6 +14,11 @@ import numpy as np
 if TYPE_CHECKING:  # pragma: no cover
     from slidesim.simulation import Simulation
 
+GRAVITY_M_S2 = 9.81
+"""|g|, m/s²: the gravity of every scene, estimate and check in slidesim (defined here only)."""
+DOWNWARD_GRAVITY = (0.0, -GRAVITY_M_S2)
+"""(2,) m/s², gravity pointing down −y: the default of :class:`Gravity` and ``Simulation``."""
+
 
 class Load(Protocol):
     def apply(self, sim: "Simulation", t: float, force: np.ndarray, torque: np.ndarray) -> None:
@@ -21,9 +26,9 @@ class Load(Protocol):
 
 
 class Gravity:
-    """Weight m g of every disk; ``g`` in m/s² (default (0, −9.81))."""
+    """Weight m g of every disk; ``g`` in m/s² (default :data:`DOWNWARD_GRAVITY`)."""
 
-    def __init__(self, g=(0.0, -9.81)):
+    def __init__(self, g=DOWNWARD_GRAVITY):
         self.g = np.asarray(g, float)
 
     def apply(self, sim, t, force, torque):

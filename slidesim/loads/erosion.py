@@ -118,8 +118,3 @@ class ErosionWindow:
             self.removed_total += n
             self.history.append((float(t), n))
         return n
-
-
-def apply_erosion(sim, erosion: ErosionWindow, t: float | None = None) -> int:
-    """Functional form of ``erosion(sim, t)``."""
-    return erosion(sim, t)

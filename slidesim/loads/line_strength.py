@@ -22,8 +22,8 @@ at the trigger start), evaluated at the beginning of the step: the switch to μ_
 first step that starts with D > D_c, so the displacement at the switch exceeds D_c by less than
 one step's travel.
 
-Register with :meth:`LineStrength.attach`, which adds the modifier and also a no-force load so
-that ``sim.remove_disks`` (erosion) remaps the per-disk latch.
+Register with :meth:`LineStrength.attach`; ``sim.remove_disks`` (erosion) remaps the per-disk
+latch through :meth:`LineStrength.remap`, as it does for every contact modifier.
 """
 
 from __future__ import annotations
@@ -96,10 +96,9 @@ class LineStrength:
         return out
 
     def attach(self, sim) -> "LineStrength":
-        """Register as a contact modifier (and a no-force load, for disk removal)."""
+        """Register as a contact modifier of ``sim``."""
         sim.line_index(self.line)  # raises on an unknown name
         sim.contact_modifiers.append(self)
-        sim.add_load(self)
         return self
 
     # ------------------------------------------------------------------ per disk
@@ -151,10 +150,7 @@ class LineStrength:
             if self.residual_mu_r is not None:
                 contacts.mu_r[weak] = self.residual_mu_r
 
-    # ------------------------------------------------------------------ load interface
-    def apply(self, sim, t, force, torque):
-        """No force: registered as a load only so that disk removal remaps the latch."""
-
+    # ------------------------------------------------------------------ disk removal
     def remap(self, new_index: np.ndarray) -> None:
         if len(self.weakened_latch) == len(new_index):
             keep = new_index >= 0

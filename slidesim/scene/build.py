@@ -10,7 +10,7 @@ The mapping (docs/preparation.md):
   (SPEC §3) and the bond parameters of the first domain's material (unused while σ_a = 0); a
   line with a domain the line's intact (peak) μ_s, μ_r, σ_a and its ``bond`` parameters;
 * the **disks** of the packing with their material's density;
-* Δt, θ and the Gauss–Seidel settings of the case's ``solver`` section; gravity (0, −9.81) m/s².
+* Δt, θ and the Gauss–Seidel settings of the case's ``solver`` section; gravity (0, −g) m/s² (:data:`slidesim.loads.base.DOWNWARD_GRAVITY`).
 
 No bond is created here: bonds are cemented after the relaxation (:mod:`slidesim.scene.relax`).
 """
@@ -20,9 +20,10 @@ from __future__ import annotations
 import numpy as np
 
 from slidesim.interactions import Interaction
+from slidesim.loads.base import DOWNWARD_GRAVITY
 from slidesim.simulation import Simulation, SolverSettings
 
-GRAVITY = (0.0, -9.81)
+GRAVITY = DOWNWARD_GRAVITY
 """m/s², the gravity of a slope scene."""
 
 

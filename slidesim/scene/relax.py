@@ -40,8 +40,10 @@ from typing import Callable
 
 import numpy as np
 
+from slidesim.analysis.networks import coordination_number
 from slidesim.errors import RelaxationFailedError
-from slidesim.state import DISK_DISK, DISK_LINE
+from slidesim.loads.base import GRAVITY_M_S2
+from slidesim.state import DISK_DISK
 
 DEFAULT_WINDOW_S = 0.25
 """s, the criterion must hold at every step for this long (at least MIN_WINDOW_STEPS steps)."""
@@ -137,17 +139,6 @@ class RelaxationReport:
 
 
 # ------------------------------------------------------------------------------ measures
-def coordination_number(sim) -> float:
-    """Mean load-bearing contacts per disk, Z = (2 N_dd + N_dl) / n (contacts with N > 0)."""
-    c = sim.contacts
-    if sim.disks.n == 0 or c.n == 0:
-        return 0.0
-    loaded = c.impulse[:, 0] > 0
-    n_dd = int(np.count_nonzero(loaded & (c.kind == DISK_DISK)))
-    n_dl = int(np.count_nonzero(loaded & (c.kind == DISK_LINE)))
-    return (2.0 * n_dd + n_dl) / sim.disks.n
-
-
 def bond_counts(sim) -> dict[str, int]:
     """Intact bonds by kind: "disk_disk" and "line:<name>" per line body."""
     b = sim.bonds
@@ -178,7 +169,7 @@ def packing_solid_fraction(x: np.ndarray, r: np.ndarray) -> float:
 
 
 def _weight_diameter(sim) -> float:
-    g = 9.81
+    g = GRAVITY_M_S2
     for load in sim.loads:
         if hasattr(load, "g"):
             g = float(np.linalg.norm(load.g)) or g
@@ -241,7 +232,7 @@ def relax(sim, criterion: RelaxationCriterion,
         wall_time_s=time.perf_counter() - start_wall, kinetic_energy_j=ke,
         peak_kinetic_energy_j=peak, kinetic_energy_ratio=ke / peak if peak > 0 else 0.0,
         ke_per_weight_diameter=ke / _weight_diameter(sim), max_velocity_m_s=stats.max_velocity,
-        solid_fraction=solid, coordination=coordination_number(sim),
+        solid_fraction=solid, coordination=coordination_number(sim, compressive=True),
         max_overlap_m=stats.max_overlap, nonconverged_steps=sim.nonconverged_steps - nonconv0,
         mean_sweeps=sweeps_total / max(steps, 1), n_disks=sim.disks.n,
         criterion=asdict(criterion))

@@ -66,3 +66,27 @@ def test_skeleton_strips_dead_branches():
     g = ContactGeometry(i, j, kind, normal, normal, normal, normal, fn, fn * 0, fn * 0,
                         fn * 0, fn * 0, fn, fn)
     assert load_bearing_skeleton(_Sim(5), g).tolist() == [True, True, False, False, False]
+
+
+def test_coordination_number_counts_compressive_or_any_force_bearing_contact():
+    """Two bonded disks pulled apart hold a tensile contact (N < 0): force-bearing, not
+    compressive; a wall contact counts once, and not at all without walls."""
+    from slidesim.analysis.networks import coordination_number
+    from slidesim.loads.base import DiskForces
+    from slidesim.simulation import Simulation
+
+    sim = Simulation(dt=1e-3, gravity=None)
+    sim.add_domain("g", sigma_a=1e6)
+    sim.add_disks("g", x=[(0.0, 0.0), (1.0, 0.0)], r=0.5)
+    sim.create_bonds()
+    sim.add_load(DiskForces([1], force=(100.0, 0.0)))
+    sim.step()
+    assert sim.contacts.impulse[0, 0] < 0
+    assert coordination_number(sim) == 1.0 and coordination_number(sim, compressive=True) == 0.0
+    floor = Simulation(dt=1e-3)
+    floor.add_domain("g")
+    floor.add_line("floor", [(-2.0, 0.0), (2.0, 0.0)])
+    floor.add_disks("g", x=[(0.0, 0.5)], r=0.5)
+    floor.step()
+    assert coordination_number(floor, compressive=True) == 1.0
+    assert coordination_number(floor, walls=False) == 0.0

@@ -8,9 +8,9 @@ import pytest
 
 from slidesim.scene.build import build_simulation
 from slidesim.scene.prepare import deposit_case
+from slidesim.analysis.networks import coordination_number
 from slidesim.scene.relax import (RelaxationCriterion, RelaxationNotReachedError,
-                                  RelaxationWarning, coordination_number,
-                                  packing_solid_fraction, relax, relax_slope)
+                                  RelaxationWarning, packing_solid_fraction, relax, relax_slope)
 from slidesim.state import DISK_DISK
 
 from test_build import tiny_case
@@ -51,7 +51,7 @@ def test_relax_reaches_the_criterion(case_and_packing):
     assert report.wall_time_s > 0 and report.mean_sweeps >= 1
     assert 0.78 < report.solid_fraction < 0.9
     assert 2.5 < report.coordination < 5.0
-    assert report.coordination == pytest.approx(coordination_number(sim))
+    assert report.coordination == pytest.approx(coordination_number(sim, compressive=True))
     assert report.max_overlap_m < 0.02 * sim.disks.r.min()
     assert report.n_disks == sim.disks.n and sim.bonds.n == 0
     assert seen and seen[-1]["steps"] == report.steps
