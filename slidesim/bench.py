@@ -9,7 +9,7 @@ Figures (one :class:`SizeResult` per size):
 
 - the cost of one step, ms, split by phase: ``detect`` (:func:`slidesim.step.detect_contacts`),
   ``solve`` (:func:`slidesim.step.solve_contacts`: local problems, warm start, sweeps) and
-  ``other`` (drive lines, free velocity, integration, bonds, record);
+  ``other`` (Δt, drive lines, free velocity, energy ledger, integration, bonds, record);
 - Gauss–Seidel throughput, contact updates per second = Δ ``sim.contact_updates`` (Σ sweeps ×
   active contacts) / solve time;
 - sweeps per step and the non-converged steps.
@@ -87,27 +87,19 @@ def bench_pile(n: int, *, seed: int = 0, settle_steps: int = 50, settle_toleranc
     return sim
 
 
+TIMED_AS = {"detect_contacts": "detect", "solve_contacts": "solve"}
+"""Phase of :func:`slidesim.step.step` → its timer; every other phase is "other"."""
+
+
 def timed_step(sim, timers: dict[str, float]):
-    """One step of :func:`slidesim.step.step`, phase by phase, adding seconds to ``timers``
-    ("detect", "solve", "other"); counts non-converged steps like :meth:`Simulation.step`."""
-    clock = time.perf_counter
-    t0 = clock()
-    line_v_minus = phases.drive_lines(sim)
-    t1 = clock()
-    phases.detect_contacts(sim)
-    t2 = clock()
-    v_free, omega_free, line_v_free = phases.free_velocity(sim)
-    t3 = clock()
-    v_plus, omega_plus, line_v_plus, sweeps, residual, converged = phases.solve_contacts(
-        sim, v_free, omega_free, line_v_free, line_v_minus)
-    t4 = clock()
-    phases.integrate(sim, v_plus, omega_plus, line_v_minus, line_v_plus)
-    n_broken = phases.break_bonds(sim)
-    stats = phases.record(sim, sweeps, residual, converged, n_broken)
-    t5 = clock()
-    timers["detect"] = timers.get("detect", 0.0) + (t2 - t1)
-    timers["solve"] = timers.get("solve", 0.0) + (t4 - t3)
-    timers["other"] = timers.get("other", 0.0) + (t1 - t0) + (t3 - t2) + (t5 - t4)
+    """One step of :func:`slidesim.step.step` (the phase list itself, timed), adding seconds to
+    ``timers`` ("detect", "solve", "other"); counts non-converged steps like
+    :meth:`Simulation.step`."""
+    by_phase: dict[str, float] = {}
+    stats = phases.step(sim, by_phase)
+    for phase, seconds in by_phase.items():
+        key = TIMED_AS.get(phase, "other")
+        timers[key] = timers.get(key, 0.0) + seconds
     if not stats.converged:
         sim.nonconverged_steps += 1
     return stats

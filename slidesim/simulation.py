@@ -215,7 +215,6 @@ class Simulation:
         self.history = _History()
         self.stats: StepStats | None = None
         self.load_work: dict[str, float] = {}   # J, work of each load over the last step
-        self._load_parts: list = []
         self.segment_force = np.zeros((0, 2))
         self.detector = Detector()
         self.contact_updates = 0  # Σ sweeps × active contacts, for throughput figures

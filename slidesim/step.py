@@ -1,15 +1,18 @@
 """One NSCD time step as a readable list of named phases (SPEC §2).
 
-    [choose Δt] → drive_lines → detect_contacts → free_velocity → solve_contacts → energy
+    choose_dt → drive_lines → detect_contacts → free_velocity → solve_contacts → energy
     → integrate → break_bonds → record
 
-Each phase is a small function of the :class:`~slidesim.simulation.Simulation`; the numba
-kernels they call live in :mod:`slidesim.engine`. To change the order or add a phase, edit
-:func:`step`.
+Each phase is a small function of the :class:`~slidesim.simulation.Simulation` that takes what
+it needs and returns what the next phases need (the restitution of the contacts, the loads'
+forces): nothing passes through hidden attributes. The numba kernels they call live in
+:mod:`slidesim.engine`. To change the order or add a phase, edit :func:`step`; benchmarks time
+the same list (``step(sim, timers)``).
 """
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,22 +64,46 @@ class StepStats:
     contact_work: float = 0.0
 
 
-def step(sim):
-    """Advance ``sim`` by one step of Δt and return its :class:`StepStats`."""
-    time_step.apply(sim)  # adaptive Δt (slidesim.time_step), when the simulation has one
-    line_v_minus = drive_lines(sim)
-    detect_contacts(sim)
-    v_free, omega_free, line_v_free = free_velocity(sim)
+def step(sim, timers: dict[str, float] | None = None):
+    """Advance ``sim`` by one step of Δt and return its :class:`StepStats`.
+
+    ``timers``: when given, the seconds of each phase are added to ``timers[phase name]``
+    (:func:`slidesim.bench.timed_step`)."""
+    run = _timed(timers)
+    run(choose_dt, sim)
+    line_v_minus = run(drive_lines, sim)
+    restitution = run(detect_contacts, sim)
+    v_free, omega_free, line_v_free, load_parts = run(free_velocity, sim)
     free = (v_free.copy(), omega_free.copy())      # the solver updates v_free in place
-    v_plus, omega_plus, line_v_plus, sweeps, residual, converged = solve_contacts(
-        sim, v_free, omega_free, line_v_free, line_v_minus)
-    work = energy(sim, *free, v_plus, omega_plus)
-    integrate(sim, v_plus, omega_plus, line_v_minus, line_v_plus)
-    n_broken = break_bonds(sim)
-    return record(sim, sweeps, residual, converged, n_broken, work)
+    v_plus, omega_plus, line_v_plus, sweeps, residual, converged = run(
+        solve_contacts, sim, v_free, omega_free, line_v_free, line_v_minus, restitution)
+    work = run(energy, sim, load_parts, *free, v_plus, omega_plus)
+    run(integrate, sim, v_plus, omega_plus, line_v_minus, line_v_plus)
+    n_broken = run(break_bonds, sim)
+    return run(record, sim, sweeps, residual, converged, n_broken, work)
+
+
+def _timed(timers: dict[str, float] | None):
+    """``run(phase, *args)``: calls the phase; with ``timers``, adds its seconds under its name."""
+    if timers is None:
+        return lambda phase, *args: phase(*args)
+    clock = time.perf_counter
+
+    def run(phase, *args):
+        start = clock()
+        out = phase(*args)
+        timers[phase.__name__] = timers.get(phase.__name__, 0.0) + clock() - start
+        return out
+
+    return run
 
 
 # ---------------------------------------------------------------------------------- phases
+def choose_dt(sim) -> None:
+    """The adaptive Δt of :mod:`slidesim.time_step`, when the simulation has one."""
+    time_step.apply(sim)
+
+
 def drive_lines(sim) -> np.ndarray:
     """Set the imposed velocities (at t + Δt) and applied forces of the line bodies.
 
@@ -121,8 +148,10 @@ def second_group(sim, j, kind) -> np.ndarray:
     return out
 
 
-def detect_contacts(sim) -> None:
-    """Candidate pairs → the sorted contact list, with bonds and warm-start impulses attached."""
+def detect_contacts(sim) -> np.ndarray:
+    """Candidate pairs → the sorted contact list, with bonds and warm-start impulses attached.
+
+    Returns the restitution coefficients of the contacts, (c, 3) (ρ_n, ρ_t, ρ_w)."""
     disks, segs = sim.disks, sim.segments
     cand = sim.detector.detect(disks.x, disks.r, segs.a, segs.b, alert_distance(sim),
                                sim.periodic_x)
@@ -154,15 +183,19 @@ def detect_contacts(sim) -> None:
         i=i, j=j, kind=kind, key=key, normal=cand.normal[order], gap=cand.gap[order],
         shift=cand.shift[order], impulse=impulse,
         mu_s=table["mu_s"][group_i, group_j], mu_r=table["mu_r"][group_i, group_j], bond=bond)
-    sim._restitution = np.column_stack([table["restitution_n"][group_i, group_j],
-                                        table["restitution_t"][group_i, group_j],
-                                        table["restitution_w"][group_i, group_j]])
+    restitution = np.column_stack([table["restitution_n"][group_i, group_j],
+                                   table["restitution_t"][group_i, group_j],
+                                   table["restitution_w"][group_i, group_j]])
     for modify in sim.contact_modifiers:  # e.g. slip weakening changes mu_s per contact
         modify(sim, sim.contacts)
+    return restitution
 
 
 def free_velocity(sim):
-    """v_free = v⁻ + Δt M⁻¹ F_ext (SPEC §2 step 2), for disks and force-driven line axes."""
+    """v_free = v⁻ + Δt M⁻¹ F_ext (SPEC §2 step 2), for disks and force-driven line axes.
+
+    Returns v_free (n, 2), ω_free (n,), the line velocities (nb, 2) and the loads' parts
+    [(name, force (n, 2) N, torque (n,) N·m)] for :func:`energy`."""
     disks = sim.disks
     force = np.zeros((disks.n, 2))
     torque = np.zeros(disks.n)
@@ -173,15 +206,15 @@ def free_velocity(sim):
         force += f
         torque += tq
         parts.append((load_name(load), f, tq))
-    sim._load_parts = parts
     v_free = disks.v + sim.dt * force / disks.mass[:, None]
     omega_free = disks.omega + sim.dt * torque / disks.inertia
     line_v_free = sim.lines.v + sim.dt * sim.lines.force * sim.lines.inv_mass
-    return v_free, omega_free, line_v_free
+    return v_free, omega_free, line_v_free, parts
 
 
-def solve_contacts(sim, v_free, omega_free, line_v_free, line_v_minus):
-    """Nonlinear Gauss–Seidel on the contact impulses; returns v⁺, ω⁺, line v⁺ and stats."""
+def solve_contacts(sim, v_free, omega_free, line_v_free, line_v_minus, restitution):
+    """Nonlinear Gauss–Seidel on the contact impulses (``restitution``: (c, 3) from
+    :func:`detect_contacts`); returns v⁺, ω⁺, line v⁺ and stats."""
     disks, c = sim.disks, sim.contacts
     bodies = nlgs.Bodies(v_free, omega_free, 1.0 / disks.mass, 1.0 / disks.inertia, disks.r,
                          line_v_free, sim.lines.inv_mass, sim.segments.body)
@@ -196,7 +229,7 @@ def solve_contacts(sim, v_free, omega_free, line_v_free, line_v_minus):
         np.empty(nc), np.empty(nc), np.empty(nc), np.empty(nc, np.bool_), np.empty(nc),
         np.empty(nc), np.empty(nc))
     nlgs.prepare_local_problems(problems, bodies, disks.v, disks.omega, line_v_minus, c.gap,
-                                bonded, sim._restitution, sim.dt, sim.theta)
+                                bonded, restitution, sim.dt, sim.theta)
     settings = sim.solver
     if settings.method == "mprgp":  # warm start inside: the free velocities stay free here
         sweeps, residual, converged = mprgp.solve(problems, bodies, settings.tolerance,
@@ -226,7 +259,7 @@ def load_name(load) -> str:
     return str(getattr(load, "name", type(load).__name__))
 
 
-def energy(sim, v_free, omega_free, v_plus, omega_plus) -> tuple[float, float]:
+def energy(sim, load_parts, v_free, omega_free, v_plus, omega_plus) -> tuple[float, float]:
     """Work done on the disks over the step (J): by each load and by the contacts.
 
     M (v⁺ − v⁻) = Δt F_ext + H P (SPEC §2), multiplied by the mid-step velocity
@@ -235,15 +268,16 @@ def energy(sim, v_free, omega_free, v_plus, omega_plus) -> tuple[float, float]:
     positions move by Δt v̄, so W_gravity is exactly m g · Δx. Rigid, inelastic contacts with
     Coulomb and rolling friction can only dissipate (W_contacts ≤ 0); a positive value is
     energy created by the solver (the θ-scheme's push out of an overlap, an unconverged
-    Gauss–Seidel) or brought in by moving lines. Sets ``sim.load_work`` {name: J} of the step;
-    returns (Σ W_loads, W_contacts).
+    Gauss–Seidel) or brought in by moving lines. ``load_parts``: the loads' forces from
+    :func:`free_velocity`. Sets ``sim.load_work`` {name: J} of the step; returns
+    (Σ W_loads, W_contacts).
     """
     disks = sim.disks
     vbar = 0.5 * (disks.v + v_plus)
     wbar = 0.5 * (disks.omega + omega_plus)
     dt = sim.dt
     load_work = {}
-    for name, f, tq in sim._load_parts:
+    for name, f, tq in load_parts:
         load_work[name] = load_work.get(name, 0.0) + dt * (float(np.einsum("ij,ij->", f, vbar))
                                                            + float(tq @ wbar))
     sim.load_work = load_work

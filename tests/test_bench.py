@@ -28,6 +28,9 @@ def test_timed_step_matches_simulation_step():
     assert np.array_equal(a.disks.x, b.disks.x)
     assert a.contact_updates == b.contact_updates
     assert set(timers) == {"detect", "solve", "other"}
+    # the timed step is the step: the energy ledger too (a copy of the phases had dropped it)
+    assert a.stats == b.stats and a.stats.load_work != 0.0
+    assert a.load_work == b.load_work
 
 
 def test_accuracy_tighter_is_closer_to_reference():
