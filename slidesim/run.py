@@ -40,6 +40,7 @@ from slidesim.case import canonical_sha256
 from slidesim.errors import InputError, RelaxationFailedError, SolverDivergedError
 from slidesim.io import checkpoint
 from slidesim.io.atomic import write_text
+from slidesim.io.finite_json import finite
 from slidesim.run_recorder import Recorder
 from slidesim.run_summary import (  # noqa: F401  (re-exported: tests, docs)
     CRITERIA_DOC,
@@ -49,7 +50,6 @@ from slidesim.run_summary import (  # noqa: F401  (re-exported: tests, docs)
     PROPAGATION_SPEED_M_S,
     SMOOTHING_S,
     SUMMARY_KEYS,
-    _finite,
     _solid_fraction,
     build_summary,
     energy_balance,
@@ -88,7 +88,7 @@ class RunScene:
     """A prepared simulation and what the outputs need to describe it.
 
     sim: the relaxed, bonded Simulation with its loads (the triggers) installed and its reference
-    marked; water: the water-table load or None (needs ``level(t)``, ``submerged(sim)``);
+    marked; water: the water-table load or None (needs ``level(t)``, ``active(sim)``);
     pore_pressure: ``(sim, name) → U`` N, the pore-pressure resultant on a line, or None (0);
     the effective normal and tangential resultants are the contact resultants
     (``sim.line_resultant``); weakened: ``sim → (n,) bool`` or
@@ -168,7 +168,9 @@ def _stateful_objects(scene: RunScene) -> list:
 def _masks(scene: RunScene):
     sim = scene.sim
     n = sim.disks.n
-    submerged = (np.asarray(scene.water.submerged(sim), bool) if scene.water is not None
+    # "submerged" in the outputs: below the table *and* carrying buoyancy (not switched off
+    # past D_c), as the output registry says
+    submerged = (np.asarray(scene.water.active(sim), bool) if scene.water is not None
                  else np.zeros(n, bool))
     weakened = (np.asarray(scene.weakened(sim), bool) if scene.weakened is not None
                 else np.zeros(n, bool))
@@ -341,7 +343,7 @@ def _write_diverged_outputs(scene: RunScene, recorder: "Recorder", out: Path, wa
         _write_outputs(scene, recorder, out, "diverged", wall, steps_done, False, False,
                        {**extra, "outputs_error": outputs_error})
     except Exception as exc:  # noqa: BLE001
-        summary = _finite({"status": "diverged", "n_steps": steps_done, "wall_time_s": wall,
+        summary = finite({"status": "diverged", "n_steps": steps_done, "wall_time_s": wall,
                            "case": scene.case_path or None, "result_file": None,
                            "figures": [], "vtk": None, **extra,
                            "outputs_error": f"{outputs_error}; then {type(exc).__name__}: {exc}"})
@@ -410,7 +412,7 @@ def _write_outputs(scene: RunScene, recorder: Recorder, out: Path, status: str, 
     for name, (_, pts) in scene.lines.items():
         data[f"section/lines/{name}"] = np.asarray(pts, float)
     summary = build_summary(scene, data, status, wall, steps_done)
-    summary.update(_finite(extra))
+    summary.update(finite(extra))
     result_path = out / RESULT_NAME
     summary["result_file"] = str(result_path)
     fig_paths: list[Path] = []
@@ -571,6 +573,8 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
     le = None
     le_error = None
     le_inputs = None
+    from slidesim.limit_equilibrium import NotApplicable
+
     try:
         from slidesim.limit_equilibrium import SlabGeometry, Strengths, critical_water_height
 
@@ -582,6 +586,8 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
             if le is None:
                 le_error = (f"no root of FS(h_w) = 1 on [0, {le_result.h_max:g}] m: FS dry "
                             f"{le_result.fs_dry:.3g}, at h_max {le_result.fs_max_height:.3g}")
+    except NotApplicable as exc:  # another geometry: no number rather than a wrong one
+        le_error = f"not applicable: {exc}"
     except Exception as exc:  # the LE estimate is a comparison, never a reason to fail the run
         le_error = f"{type(exc).__name__}: {exc}"
     resolved_lines = case.resolved_lines()
@@ -645,23 +651,6 @@ def relaxation_failure(relaxation) -> str:
             f"of run.preparation.relaxation before its criterion: " + "; ".join(missed)
             + ". Raise run.preparation.relaxation.max_time_s or loosen the criterion, or set "
             "run.preparation.relaxation.allow_unrelaxed: true to run from the unrelaxed scene")
-
-
-def _report_dict(report) -> Any:
-    if report is None:
-        return None
-    if isinstance(report, dict):
-        return report
-    if hasattr(report, "as_dict"):
-        return report.as_dict()
-    if hasattr(report, "__dataclass_fields__"):
-        from dataclasses import asdict
-
-        try:
-            return asdict(report)
-        except TypeError:
-            return str(report)
-    return str(report)
 
 
 _LAST_PRINT = [0.0]

@@ -1,15 +1,17 @@
 """summary.json of a landslide run: its keys, the definitions behind them (phases, critical
 water height, static-phase checks, energy balance) and :func:`build_summary`, which computes
 them from the result datasets. ``docs/outputs.md`` renders :data:`SUMMARY_KEYS` and
-:data:`CRITERIA_DOC` (:func:`slidesim.io.hdf5.registry_markdown`).
+:data:`CRITERIA_DOC` after the layout of result.h5 (:func:`outputs_markdown`;
+``python -m slidesim.run_summary > docs/outputs.md``).
 """
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+from slidesim.io.finite_json import finite
 
 if TYPE_CHECKING:
     from slidesim.run import RunScene
@@ -301,22 +303,6 @@ def _sr_mobilisation(T, N, level, mu_sr, i0, i1, t, dt) -> dict[str, Any]:
     return out
 
 
-def _finite(obj):
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_finite(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    if isinstance(obj, np.ndarray):
-        return _finite(obj.tolist())
-    return obj
-
-
 def build_summary(scene: RunScene, data: dict[str, np.ndarray], status: str, wall: float,
                   steps_done: int) -> dict:
     """summary.json content (keys in :data:`SUMMARY_KEYS`) from the result datasets."""
@@ -341,7 +327,7 @@ def build_summary(scene: RunScene, data: dict[str, np.ndarray], status: str, wal
     mu_sr = next((scene.line_friction.get(n) for n, (role, _) in scene.lines.items()
                   if role == "rupture_surface"), None)
     k = int(np.argmax(vmax)) if len(vmax) else 0
-    return _finite({
+    return finite({
         "status": status,
         "error": None,
         "outputs_error": None,
@@ -438,3 +424,15 @@ def energy_balance(data: dict[str, np.ndarray]) -> dict[str, float] | None:
             "kinetic_energy_start_j": ke_start, "kinetic_energy_end_j": ke_end,
             "kinetic_energy_peak_j": float(np.max(data["series/kinetic_energy"])),
             "closure_relative": abs(ke_end - ke_start - wl - float(wc.sum())) / scale}
+
+
+def outputs_markdown() -> str:
+    """docs/outputs.md: the result.h5 registry, then :data:`SUMMARY_KEYS` and
+    :data:`CRITERIA_DOC`."""
+    from slidesim.io.result_layout import registry_markdown
+
+    return registry_markdown(SUMMARY_KEYS, CRITERIA_DOC)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    print(outputs_markdown(), end="")

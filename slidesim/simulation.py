@@ -28,8 +28,11 @@ from slidesim.engine.detect import Detector
 from slidesim.engine.nlgs import MEASURES
 from slidesim.errors import InputError
 from slidesim.interactions import Interaction, InteractionTable
-from slidesim.loads.base import Gravity, Load
+from slidesim.loads.base import DOWNWARD_GRAVITY, Gravity, Load
+from slidesim import scene_edits
+from slidesim import step as phases
 from slidesim.state import Bonds, Contacts, Disks, LineBodies, Segments
+from slidesim.step import STATE_FIELDS, StepStats  # noqa: F401  (StepStats re-exported)
 
 METHODS = ("gauss_seidel", "coloured_gauss_seidel", "mprgp")
 """Contact solvers by the name used in SolverSettings and case files."""
@@ -103,34 +106,6 @@ class SolverSettings:
                              "mprgp is a conjugate gradient already: set acceleration 'none'")
         if self.on_nonconvergence not in ("record", "raise"):
             raise InputError("solver.on_nonconvergence: use 'record' or 'raise'")
-
-
-@dataclass
-class StepStats:
-    """Statistics of one step.
-
-    sweeps: Gauss–Seidel sweeps; residual: final convergence measure; converged: bool;
-    max_overlap: m, largest overlap at the end of the step; n_contacts: pairs in the contact
-    list; n_active: contacts carrying a nonzero normal impulse; n_bonds: intact bonds;
-    n_broken: bonds broken during the step; kinetic_energy: J; max_velocity: m/s;
-    load_work: J, work of every load on the disks over the step; contact_work: J, work of the
-    contact impulses on the disks (≤ 0: dissipated; > 0: created, see
-    :func:`slidesim.step.energy`); KE⁺ − KE⁻ = load_work + contact_work.
-    """
-
-    t: float
-    sweeps: int
-    residual: float
-    converged: bool
-    max_overlap: float
-    n_contacts: int
-    n_active: int
-    n_bonds: int
-    n_broken: int
-    kinetic_energy: float
-    max_velocity: float
-    load_work: float = 0.0
-    contact_work: float = 0.0
 
 
 @dataclass
@@ -208,7 +183,7 @@ class Simulation:
     """
 
     def __init__(self, dt: float, theta: float = 0.5, solver: SolverSettings | None = None,
-                 gravity=(0.0, -9.81), periodic_x: tuple[float, float] | None = None,
+                 gravity=DOWNWARD_GRAVITY, periodic_x: tuple[float, float] | None = None,
                  alert_distance: float | None = None, max_velocity: float = 1e3,
                  default_interaction: Interaction | None = None):
         if not (dt > 0 and np.isfinite(dt)):
@@ -240,7 +215,6 @@ class Simulation:
         self.history = _History()
         self.stats: StepStats | None = None
         self.load_work: dict[str, float] = {}   # J, work of each load over the last step
-        self._load_parts: list = []
         self.segment_force = np.zeros((0, 2))
         self.detector = Detector()
         self.contact_updates = 0  # Σ sweeps × active contacts, for throughput figures
@@ -284,7 +258,11 @@ class Simulation:
                                  checked.get("velocities v"))
 
     def add_line(self, name: str, points, **interaction) -> int:
-        """A named rigid line (polyline of ≥ 2 points, m), fixed until :meth:`drive_line`."""
+        """A named rigid line (polyline of ≥ 2 points, m), fixed until :meth:`drive_line`.
+
+        Keyword arguments (the fields of :class:`Interaction`) are the line's own law: the law
+        of its pairs with every domain, added before or after it, that :meth:`set_interaction`
+        does not set (docs/api.md, "The interaction table")."""
         pts = _finite_array(points, f"line {name!r}: points", lambda a: a)
         if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 2:
             raise InputError(f"line {name!r}: points must be a list of ≥ 2 (x, y) pairs")
@@ -308,6 +286,19 @@ class Simulation:
         if interaction:
             self.table.set(name, name, Interaction(**interaction))
         return body
+
+    def remove_line(self, name: str) -> None:
+        """Remove a line: its segments, their contacts and bonds, and its interactions (its
+        name is free again). A load or contact modifier that acts on the line (its ``line``
+        attribute names it, e.g. a :class:`~slidesim.loads.line_strength.LineStrength`) must
+        be removed first: :class:`InputError` otherwise."""
+        body = self.line_index(name)
+        users = [type(o).__name__ for o in (*self.loads, *self.contact_modifiers)
+                 if getattr(o, "line", None) == name]
+        if users:
+            raise InputError(f"remove_line({name!r}): {', '.join(sorted(set(users)))} acts on "
+                             "this line; remove it from sim.loads and sim.contact_modifiers first")
+        scene_edits.remove_line(self, body)
 
     def line_index(self, name: str) -> int:
         try:
@@ -357,22 +348,16 @@ class Simulation:
         disks on a line gives A* ≈ σ_a, SPEC §3). Pairs of different domains have σ_a = 0 by
         default. Existing bonds are kept. Returns the number of bonds created.
         """
-        from slidesim.step import create_bonds
-
-        return create_bonds(self)
+        return scene_edits.create_bonds(self)
 
     def remove_disks(self, mask) -> int:
         """Remove the disks where ``mask`` is true (erosion); returns how many."""
-        from slidesim.step import remove_disks
-
-        return remove_disks(self, np.asarray(mask, bool))
+        return scene_edits.remove_disks(self, np.asarray(mask, bool))
 
     # ------------------------------------------------------------------ running
     def step(self) -> StepStats:
         """Advance one time step (the phases of :func:`slidesim.step.step`)."""
-        from slidesim.step import step
-
-        stats = step(self)
+        stats = phases.step(self)
         if not stats.converged:
             self.nonconverged_steps += 1
             if self.nonconverged_steps == 1:
@@ -425,8 +410,6 @@ class Simulation:
     # ------------------------------------------------------------------ checkpoints
     def state_dict(self) -> dict[str, np.ndarray]:
         """Every dynamic array needed to continue bit-for-bit (with the same static scene)."""
-        from slidesim.step import STATE_FIELDS
-
         out = {}
         for owner, names in STATE_FIELDS.items():
             obj = getattr(self, owner)
@@ -438,8 +421,6 @@ class Simulation:
         return out
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
-        from slidesim.step import STATE_FIELDS
-
         for owner, names in STATE_FIELDS.items():
             obj = getattr(self, owner)
             for name in names:

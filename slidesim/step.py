@@ -1,14 +1,19 @@
 """One NSCD time step as a readable list of named phases (SPEC §2).
 
-    [choose Δt] → drive_lines → detect_contacts → free_velocity → solve_contacts → energy
+    choose_dt → drive_lines → detect_contacts → free_velocity → solve_contacts → energy
     → integrate → break_bonds → record
 
-Each phase is a small function of the :class:`~slidesim.simulation.Simulation`; the numba
-kernels they call live in :mod:`slidesim.engine`. To change the order or add a phase, edit
-:func:`step`.
+Each phase is a small function of the :class:`~slidesim.simulation.Simulation` that takes what
+it needs and returns what the next phases need (the restitution of the contacts, the loads'
+forces): nothing passes through hidden attributes. The numba kernels they call live in
+:mod:`slidesim.engine`. To change the order or add a phase, edit :func:`step`; benchmarks time
+the same list (``step(sim, timers)``).
 """
 
 from __future__ import annotations
+
+import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -17,7 +22,7 @@ from slidesim.engine import integrate as integrate_kernels
 from slidesim import time_step
 from slidesim.engine import anderson, gauss_seidel, mprgp, nlgs
 from slidesim.errors import SolverDivergedError, SolverNotConvergedError
-from slidesim.state import DISK_DISK, DISK_LINE, Bonds, Contacts
+from slidesim.state import DISK_DISK, DISK_LINE, Contacts
 
 STATE_FIELDS = {
     "disks": ("x", "theta", "v", "omega", "r", "mass", "inertia", "group", "x_ref"),
@@ -30,22 +35,75 @@ STATE_FIELDS = {
 }
 
 
-def step(sim):
-    """Advance ``sim`` by one step of Δt and return its :class:`StepStats`."""
-    time_step.apply(sim)  # adaptive Δt (slidesim.time_step), when the simulation has one
-    line_v_minus = drive_lines(sim)
-    detect_contacts(sim)
-    v_free, omega_free, line_v_free = free_velocity(sim)
+
+@dataclass
+class StepStats:
+    """Statistics of one step.
+
+    sweeps: Gauss–Seidel sweeps; residual: final convergence measure; converged: bool;
+    max_overlap: m, largest overlap at the end of the step; n_contacts: pairs in the contact
+    list; n_active: contacts carrying a nonzero normal impulse; n_bonds: intact bonds;
+    n_broken: bonds broken during the step; kinetic_energy: J; max_velocity: m/s;
+    load_work: J, work of every load on the disks over the step; contact_work: J, work of the
+    contact impulses on the disks (≤ 0: dissipated; > 0: created, see
+    :func:`slidesim.step.energy`); KE⁺ − KE⁻ = load_work + contact_work.
+    """
+
+    t: float
+    sweeps: int
+    residual: float
+    converged: bool
+    max_overlap: float
+    n_contacts: int
+    n_active: int
+    n_bonds: int
+    n_broken: int
+    kinetic_energy: float
+    max_velocity: float
+    load_work: float = 0.0
+    contact_work: float = 0.0
+
+
+def step(sim, timers: dict[str, float] | None = None):
+    """Advance ``sim`` by one step of Δt and return its :class:`StepStats`.
+
+    ``timers``: when given, the seconds of each phase are added to ``timers[phase name]``
+    (:func:`slidesim.bench.timed_step`)."""
+    run = _timed(timers)
+    run(choose_dt, sim)
+    line_v_minus = run(drive_lines, sim)
+    restitution = run(detect_contacts, sim)
+    v_free, omega_free, line_v_free, load_parts = run(free_velocity, sim)
     free = (v_free.copy(), omega_free.copy())      # the solver updates v_free in place
-    v_plus, omega_plus, line_v_plus, sweeps, residual, converged = solve_contacts(
-        sim, v_free, omega_free, line_v_free, line_v_minus)
-    work = energy(sim, *free, v_plus, omega_plus)
-    integrate(sim, v_plus, omega_plus, line_v_minus, line_v_plus)
-    n_broken = break_bonds(sim)
-    return record(sim, sweeps, residual, converged, n_broken, work)
+    v_plus, omega_plus, line_v_plus, sweeps, residual, converged = run(
+        solve_contacts, sim, v_free, omega_free, line_v_free, line_v_minus, restitution)
+    work = run(energy, sim, load_parts, *free, v_plus, omega_plus)
+    run(integrate, sim, v_plus, omega_plus, line_v_minus, line_v_plus)
+    n_broken = run(break_bonds, sim)
+    return run(record, sim, sweeps, residual, converged, n_broken, work)
+
+
+def _timed(timers: dict[str, float] | None):
+    """``run(phase, *args)``: calls the phase; with ``timers``, adds its seconds under its name."""
+    if timers is None:
+        return lambda phase, *args: phase(*args)
+    clock = time.perf_counter
+
+    def run(phase, *args):
+        start = clock()
+        out = phase(*args)
+        timers[phase.__name__] = timers.get(phase.__name__, 0.0) + clock() - start
+        return out
+
+    return run
 
 
 # ---------------------------------------------------------------------------------- phases
+def choose_dt(sim) -> None:
+    """The adaptive Δt of :mod:`slidesim.time_step`, when the simulation has one."""
+    time_step.apply(sim)
+
+
 def drive_lines(sim) -> np.ndarray:
     """Set the imposed velocities (at t + Δt) and applied forces of the line bodies.
 
@@ -90,8 +148,10 @@ def second_group(sim, j, kind) -> np.ndarray:
     return out
 
 
-def detect_contacts(sim) -> None:
-    """Candidate pairs → the sorted contact list, with bonds and warm-start impulses attached."""
+def detect_contacts(sim) -> np.ndarray:
+    """Candidate pairs → the sorted contact list, with bonds and warm-start impulses attached.
+
+    Returns the restitution coefficients of the contacts, (c, 3) (ρ_n, ρ_t, ρ_w)."""
     disks, segs = sim.disks, sim.segments
     cand = sim.detector.detect(disks.x, disks.r, segs.a, segs.b, alert_distance(sim),
                                sim.periodic_x)
@@ -123,15 +183,19 @@ def detect_contacts(sim) -> None:
         i=i, j=j, kind=kind, key=key, normal=cand.normal[order], gap=cand.gap[order],
         shift=cand.shift[order], impulse=impulse,
         mu_s=table["mu_s"][group_i, group_j], mu_r=table["mu_r"][group_i, group_j], bond=bond)
-    sim._restitution = np.column_stack([table["restitution_n"][group_i, group_j],
-                                        table["restitution_t"][group_i, group_j],
-                                        table["restitution_w"][group_i, group_j]])
+    restitution = np.column_stack([table["restitution_n"][group_i, group_j],
+                                   table["restitution_t"][group_i, group_j],
+                                   table["restitution_w"][group_i, group_j]])
     for modify in sim.contact_modifiers:  # e.g. slip weakening changes mu_s per contact
         modify(sim, sim.contacts)
+    return restitution
 
 
 def free_velocity(sim):
-    """v_free = v⁻ + Δt M⁻¹ F_ext (SPEC §2 step 2), for disks and force-driven line axes."""
+    """v_free = v⁻ + Δt M⁻¹ F_ext (SPEC §2 step 2), for disks and force-driven line axes.
+
+    Returns v_free (n, 2), ω_free (n,), the line velocities (nb, 2) and the loads' parts
+    [(name, force (n, 2) N, torque (n,) N·m)] for :func:`energy`."""
     disks = sim.disks
     force = np.zeros((disks.n, 2))
     torque = np.zeros(disks.n)
@@ -142,15 +206,15 @@ def free_velocity(sim):
         force += f
         torque += tq
         parts.append((load_name(load), f, tq))
-    sim._load_parts = parts
     v_free = disks.v + sim.dt * force / disks.mass[:, None]
     omega_free = disks.omega + sim.dt * torque / disks.inertia
     line_v_free = sim.lines.v + sim.dt * sim.lines.force * sim.lines.inv_mass
-    return v_free, omega_free, line_v_free
+    return v_free, omega_free, line_v_free, parts
 
 
-def solve_contacts(sim, v_free, omega_free, line_v_free, line_v_minus):
-    """Nonlinear Gauss–Seidel on the contact impulses; returns v⁺, ω⁺, line v⁺ and stats."""
+def solve_contacts(sim, v_free, omega_free, line_v_free, line_v_minus, restitution):
+    """Nonlinear Gauss–Seidel on the contact impulses (``restitution``: (c, 3) from
+    :func:`detect_contacts`); returns v⁺, ω⁺, line v⁺ and stats."""
     disks, c = sim.disks, sim.contacts
     bodies = nlgs.Bodies(v_free, omega_free, 1.0 / disks.mass, 1.0 / disks.inertia, disks.r,
                          line_v_free, sim.lines.inv_mass, sim.segments.body)
@@ -165,7 +229,7 @@ def solve_contacts(sim, v_free, omega_free, line_v_free, line_v_minus):
         np.empty(nc), np.empty(nc), np.empty(nc), np.empty(nc, np.bool_), np.empty(nc),
         np.empty(nc), np.empty(nc))
     nlgs.prepare_local_problems(problems, bodies, disks.v, disks.omega, line_v_minus, c.gap,
-                                bonded, sim._restitution, sim.dt, sim.theta)
+                                bonded, restitution, sim.dt, sim.theta)
     settings = sim.solver
     if settings.method == "mprgp":  # warm start inside: the free velocities stay free here
         sweeps, residual, converged = mprgp.solve(problems, bodies, settings.tolerance,
@@ -192,7 +256,7 @@ def load_name(load) -> str:
     return str(getattr(load, "name", type(load).__name__))
 
 
-def energy(sim, v_free, omega_free, v_plus, omega_plus) -> tuple[float, float]:
+def energy(sim, load_parts, v_free, omega_free, v_plus, omega_plus) -> tuple[float, float]:
     """Work done on the disks over the step (J): by each load and by the contacts.
 
     M (v⁺ − v⁻) = Δt F_ext + H P (SPEC §2), multiplied by the mid-step velocity
@@ -201,15 +265,16 @@ def energy(sim, v_free, omega_free, v_plus, omega_plus) -> tuple[float, float]:
     positions move by Δt v̄, so W_gravity is exactly m g · Δx. Rigid, inelastic contacts with
     Coulomb and rolling friction can only dissipate (W_contacts ≤ 0); a positive value is
     energy created by the solver (the θ-scheme's push out of an overlap, an unconverged
-    Gauss–Seidel) or brought in by moving lines. Sets ``sim.load_work`` {name: J} of the step;
-    returns (Σ W_loads, W_contacts).
+    Gauss–Seidel) or brought in by moving lines. ``load_parts``: the loads' forces from
+    :func:`free_velocity`. Sets ``sim.load_work`` {name: J} of the step; returns
+    (Σ W_loads, W_contacts).
     """
     disks = sim.disks
     vbar = 0.5 * (disks.v + v_plus)
     wbar = 0.5 * (disks.omega + omega_plus)
     dt = sim.dt
     load_work = {}
-    for name, f, tq in sim._load_parts:
+    for name, f, tq in load_parts:
         load_work[name] = load_work.get(name, 0.0) + dt * (float(np.einsum("ij,ij->", f, vbar))
                                                            + float(tq @ wbar))
     sim.load_work = load_work
@@ -273,8 +338,6 @@ def break_bonds(sim) -> int:
 
 def record(sim, sweeps, residual, converged, n_broken, work=(0.0, 0.0)):
     """Step statistics; divergence (NaN, runaway speed, too large a step) is raised here."""
-    from slidesim.simulation import StepStats
-
     disks, c = sim.disks, sim.contacts
     speed2 = np.einsum("ij,ij->i", disks.v, disks.v)
     max_velocity = float(np.sqrt(speed2.max())) if disks.n else 0.0
@@ -310,78 +373,3 @@ def record(sim, sweeps, residual, converged, n_broken, work=(0.0, 0.0)):
     sim.stats = stats
     sim.history.rows.append(stats)
     return stats
-
-
-# ---------------------------------------------------------------------- scene operations
-def create_bonds(sim) -> int:
-    """See :meth:`Simulation.create_bonds`."""
-    disks, segs = sim.disks, sim.segments
-    if disks.n == 0:
-        return 0
-    table = sim.table.arrays()
-    reach = float(np.max(table["delta_cre"])) * 2.0 * float(disks.r.max())
-    cand = sim.detector.detect(disks.x, disks.r, segs.a, segs.b, reach, sim.periodic_x)
-    i, j, kind = cand.i.copy(), cand.j.copy(), cand.kind.copy()
-    rj = np.where(kind == DISK_DISK, disks.r[np.where(kind == DISK_DISK, j, 0)], disks.r[i])
-    length = disks.r[i] + rj  # r_i + r_j, or 2 r_i on a line
-    gi = disks.group[i]
-    gj = second_group(sim, j, kind)
-    sigma_a = table["sigma_a"][gi, gj]
-    new = (sigma_a > 0) & (cand.gap < table["delta_cre"][gi, gj] * length)
-    key = pair_keys(disks.n, segs.n, i, j, kind)
-    if sim.bonds.n:
-        new &= ~np.isin(key, sim.bonds.key)
-    sel = np.flatnonzero(new)
-    anchor_i, anchor_j = bond_kernels.bond_anchors(disks.x, disks.theta, disks.r, segs.a, i[sel],
-                                                   j[sel], kind[sel], cand.normal[sel],
-                                                   cand.gap[sel], cand.shift[sel])
-    added = Bonds(i=i[sel], j=j[sel], kind=kind[sel], key=key[sel], anchor_i=anchor_i,
-                  anchor_j=anchor_j, length=length[sel], strength=sigma_a[sel] * length[sel],
-                  eps_n=table["eps_n"][gi, gj][sel], eps_t=table["eps_t"][gi, gj][sel],
-                  gap0=cand.gap[sel].copy())
-    merged = Bonds(**{name: np.concatenate([getattr(sim.bonds, name), getattr(added, name)])
-                      for name in STATE_FIELDS["bonds"]})
-    order = np.argsort(merged.key, kind="stable")
-    sim.bonds = Bonds(**{name: getattr(merged, name)[order] for name in STATE_FIELDS["bonds"]})
-    sim.contacts = Contacts.empty()  # bond indices changed: next detection re-attaches them
-    return len(sel)
-
-
-def _renumber(i, j, kind, new_index):
-    """Pair indices after a removal of disks; ``alive`` is false where a disk was removed."""
-    second_is_disk = kind == DISK_DISK
-    i_new = new_index[i]
-    j_new = np.where(second_is_disk, new_index[np.where(second_is_disk, j, 0)], j)
-    alive = (i_new >= 0) & (j_new >= 0)
-    return i_new.astype(np.int32), j_new.astype(np.int32), alive
-
-
-def remove_disks(sim, mask: np.ndarray) -> int:
-    """Remove disks (erosion), remapping bonds, warm-start impulses and index-based loads."""
-    n_removed = int(mask.sum())
-    if n_removed == 0:
-        return 0
-    keep = ~mask
-    new_index = np.cumsum(keep) - 1
-    new_index[mask] = -1
-    sim.disks.keep(keep)
-    n_new, ns = sim.disks.n, sim.segments.n
-    b = sim.bonds
-    bi, bj, alive = _renumber(b.i, b.j, b.kind, new_index)
-    b.keep(alive)
-    b.i, b.j = bi[alive], bj[alive]
-    b.key = pair_keys(n_new, ns, b.i, b.j, b.kind)
-    b.keep(np.argsort(b.key, kind="stable"))
-    c = sim.contacts
-    ci, cj, alive = _renumber(c.i, c.j, c.kind, new_index)
-    kept = Contacts(i=ci[alive], j=cj[alive], kind=c.kind[alive],
-                    key=pair_keys(n_new, ns, ci[alive], cj[alive], c.kind[alive]),
-                    normal=c.normal[alive], gap=c.gap[alive], shift=c.shift[alive],
-                    impulse=c.impulse[alive], mu_s=c.mu_s[alive], mu_r=c.mu_r[alive],
-                    bond=np.full(int(alive.sum()), -1, np.int32))
-    order = np.argsort(kept.key, kind="stable")
-    sim.contacts = Contacts(*(getattr(kept, f)[order] for f in STATE_FIELDS["contacts"]))
-    for follower in (*sim.loads, *sim.contact_modifiers):  # per-disk state follows the renumbering
-        if hasattr(follower, "remap"):
-            follower.remap(new_index)
-    return n_removed

@@ -4,7 +4,7 @@ A geotechnical engineer knows a rock's friction angle and cohesion, not μ_s, μ
 A case file may give, instead of the contact parameters,
 
 - for a material, ``strength: {phi_peak_deg, c_peak_kpa[, phi_res_deg]}``: looked up in a
-  calibration table (:func:`slidesim.calibration.calibrate`, the bundled table by default,
+  calibration table (:func:`slidesim.calibration_table.calibrate`, the bundled table by default,
   ``calibration_table`` to name another) — the (μ_s, μ_r, σ_a) whose biaxial tests gave that
   peak friction angle and cohesion;
 - for a line, ``strength: {phi_deg, c_kpa}``: mapped by the thesis' line relations
@@ -69,13 +69,13 @@ class MaterialMapping:
 
 @lru_cache(maxsize=8)
 def _table(path: str) -> dict:
-    from slidesim.calibration import load_table
+    from slidesim.calibration_table import load_table
 
     return load_table(path)
 
 
 def default_table_path() -> Path:
-    from slidesim.calibration import DEFAULT_TABLE
+    from slidesim.calibration_table import DEFAULT_TABLE
 
     return DEFAULT_TABLE
 
@@ -96,7 +96,7 @@ def material_parameters(phi_peak_deg: float, c_peak_kpa: float, phi_res_deg: flo
 
 @lru_cache(maxsize=64)
 def _material_parameters(phi_peak_deg, c_peak_kpa, phi_res_deg, table_path) -> MaterialMapping:
-    from slidesim.calibration import CalibrationWarning, SpecError, calibrate
+    from slidesim.calibration_table import CalibrationWarning, SpecError, calibrate
 
     path = Path(table_path)
     if not path.is_file():
