@@ -14,7 +14,7 @@ from pathlib import Path
 
 import click
 
-from slidesim.cli_guard import EXIT_FAILED, guarded
+from slidesim.cli_guard import EXIT_FAILED, EXIT_OK, guarded
 
 
 def _continue_hint(kwargs) -> str:
@@ -91,4 +91,4 @@ def ensemble_command(case, vary, n_seeds, out, scheduler, n_workers, vtk, figure
         click.echo(f"{report.computed} computed, {report.skipped} skipped, {report.failed} "
                    f"failed on {report.scheduler} in {report.wall_time_s:.0f} s; table "
                    f"{report.table}, summary {Path(out) / 'ensemble_summary.csv'}")
-    sys.exit(EXIT_FAILED if report.failed else 0)
+    sys.exit(EXIT_FAILED if report.failed else EXIT_OK)
