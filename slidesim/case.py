@@ -707,6 +707,7 @@ SCHEMA_MODELS: tuple[type[BaseModel], ...] = (
     SeismicSpec,
     ErosionSpec,
     SolverSpec,
+    AdaptiveStepSpec,
     RunSpec,
     PreparationSpec,
     DepositionSpec,
