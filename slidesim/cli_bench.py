@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import json
+import logging
 
 import click
 
 from slidesim.bench_defaults import SIZES, SOLVERS
 from slidesim.cli_guard import FiniteFloat, guarded
+
+log = logging.getLogger(__name__)
 
 
 def _sizes(ctx, param, value: str) -> tuple[int, ...]:
@@ -45,8 +48,8 @@ def bench_command(as_json: bool, sizes, steps: int, tolerance: float, accuracy_s
 
     def progress(res):
         if not as_json:
-            click.echo(f"  {res.n_disks:>6} disks: {res.step_ms:9.1f} ms/step "
-                       f"({res.sweeps_per_step:.0f} sweeps)", err=True)
+            log.info(f"  {res.n_disks:>6} disks: {res.step_ms:9.1f} ms/step "
+                     f"({res.sweeps_per_step:.0f} sweeps)")
 
     out = bench.run_benchmarks(sizes=sizes, steps=steps, tolerance=tolerance,
                                accuracy_size=accuracy_size, progress=progress, method=method,

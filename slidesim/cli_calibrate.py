@@ -9,6 +9,7 @@ the cluster failed), 2 bad input (spec, table).
 from __future__ import annotations
 
 import json
+import logging
 import sys
 import warnings
 
@@ -16,6 +17,8 @@ import click
 
 from slidesim.cli_guard import EXIT_FAILED, FiniteFloat, emit_error, guarded
 from slidesim.errors import InputError
+
+log = logging.getLogger(__name__)
 
 
 def _bad_input(message: str) -> None:
@@ -46,19 +49,19 @@ def sweep_command(spec_path, out_path, scheduler, n_workers, retry_failed, as_js
     except SpecError as exc:
         _bad_input(str(exc))
     if not as_json:
-        click.echo(f"{len(spec.points())} points in {spec_path}, {len(todo)} to compute "
-                   f"({len(spec.points()) - len(todo)} already in {out_path})", err=True)
+        log.info(f"{len(spec.points())} points in {spec_path}, {len(todo)} to compute "
+                 f"({len(spec.points()) - len(todo)} already in {out_path})")
 
     def progress(row, done, total):
         if as_json:
             return
         where = f"μ_s = {row['mu_s']:g}, μ_r = {row['mu_r']:g}, σ_a = {row['sigma_a_pa']:g} N/m"
         if "failed" in row:
-            click.echo(f"  [{done}/{total}] {where}: FAILED {row['failed']}", err=True)
+            log.warning(f"[{done}/{total}] {where}: FAILED {row['failed']}")
         else:
-            click.echo(f"  [{done}/{total}] {where}: φ*_P = {row['phi_peak_deg']:.1f}°, c = "
-                       f"{row['cohesion_pa'] / 1e3:.1f} kN/m, φ*_R = {row['phi_res_deg']:.1f}°, "
-                       f"{row['wall_time_s']:.0f} s", err=True)
+            log.info(f"  [{done}/{total}] {where}: φ*_P = {row['phi_peak_deg']:.1f}°, c = "
+                     f"{row['cohesion_pa'] / 1e3:.1f} kN/m, φ*_R = {row['phi_res_deg']:.1f}°, "
+                     f"{row['wall_time_s']:.0f} s")
 
     try:
         report = run_sweep(spec, out_path, scheduler=scheduler, n_workers=n_workers,
@@ -120,7 +123,7 @@ def calibrate_command(phi_peak, cohesion, phi_res, table_path, nearest, as_json)
         click.echo(json.dumps(d))
         return
     for m in result.warnings:
-        click.echo(f"warning: {m}", err=True)
+        log.warning(m)
     p = result.parameters
     click.echo(f"table: {path} ({len(table['points'])} points)")
     proto = result.protocol.get("protocol") or {}

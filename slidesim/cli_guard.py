@@ -29,6 +29,7 @@ import traceback
 import click
 
 from slidesim import __version__
+from slidesim.cli_logging import command_logging
 from slidesim.errors import (
     InputError,
     RelaxationFailedError,
@@ -116,7 +117,8 @@ def guarded(interrupt_hint=None):
         def wrapper(*args, **kwargs):
             as_json = bool(kwargs.get("as_json", False))
             try:
-                return func(*args, **kwargs)
+                with command_logging():  # log lines on stderr at the -v/-q level
+                    return func(*args, **kwargs)
             except (click.exceptions.Exit, click.ClickException, click.Abort, SystemExit):
                 raise
             except BrokenPipeError:  # the reader went away (`slidesim check CASE | head`)

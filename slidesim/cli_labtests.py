@@ -8,12 +8,15 @@ Registered in :mod:`slidesim.cli` as ``main.add_command(biaxial_command, "biaxia
 from __future__ import annotations
 
 import json
+import logging
 import math
 import time
 
 import click
 
 from slidesim.cli_guard import FiniteFloat, guarded
+
+log = logging.getLogger(__name__)
 
 
 def _pressures(text: str) -> list[float]:
@@ -91,19 +94,19 @@ def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, st
 
     def progress(r):
         if not as_json:
-            click.echo(f"  p = {r.pressure:.3g} N/m: q_peak = {r.q_peak:.4g}, q_res = "
-                       f"{r.q_residual:.4g} N/m, ψ = {r.dilatancy_deg:.1f}°, I = "
-                       f"{r.inertial_number:.2g}, {r.wall_time_s:.0f} s", err=True)
+            log.info(f"  p = {r.pressure:.3g} N/m: q_peak = {r.q_peak:.4g}, q_res = "
+                     f"{r.q_residual:.4g} N/m, ψ = {r.dilatancy_deg:.1f}°, I = "
+                     f"{r.inertial_number:.2g}, {r.wall_time_s:.0f} s")
 
     summaries = []
     for k in seed_list:
         sample = make_sample(n_disks, aspect=2.0, d_min=1.0, d_max=4.0, seed=k)
         if not as_json:
             rep = sample.report
-            click.echo(f"seed {k}: sample ν = {sample.solid_fraction:.3f}, Z = "
-                       f"{rep.coordination:.2f} (non-rattlers {rep.coordination_nonrattler:.2f}), "
-                       f"static criterion {'reached' if rep.reached else 'NOT reached'} at "
-                       f"t = {rep.total_time_s:.2f} s", err=True)
+            log.info(f"seed {k}: sample ν = {sample.solid_fraction:.3f}, Z = "
+                     f"{rep.coordination:.2f} (non-rattlers {rep.coordination_nonrattler:.2f}), "
+                     f"static criterion {'reached' if rep.reached else 'NOT reached'} at "
+                     f"t = {rep.total_time_s:.2f} s")
         series = run_series(sample, p, mu_s, mu_r, sigma_a, settings, progress)
         target = Path(out_dir) / f"seed{k}" if len(seed_list) > 1 else Path(out_dir)
         summaries.append(write_outputs(series, target, {

@@ -9,7 +9,7 @@ inspected).
 from __future__ import annotations
 
 import json
-import sys
+import logging
 import time
 import warnings
 from pathlib import Path
@@ -20,8 +20,11 @@ from slidesim.case import CaseError, load_case
 from slidesim.cli_guard import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_NOT_RELAXED, guarded
 from slidesim.errors import SolverDivergedError
 
+log = logging.getLogger(__name__)
 
-def _progress_printer(stream):
+
+def _progress_logger():
+    """The preparation's stages as INFO log lines on stderr (hidden by -q)."""
     last = {"t": 0.0}
 
     def progress(stage: str, info: dict) -> None:
@@ -30,23 +33,21 @@ def _progress_printer(stream):
             if now - last["t"] < 2.0:
                 return
             last["t"] = now
-            click.echo(f"  {info['stage']:<11} t = {info['t']:7.3f} s  step {info['steps']:6d}  "
-                       f"KE = {info['kinetic_energy']:.3g} J ({info['ke_ratio']:.2g} of peak)  "
-                       f"max v = {info['max_velocity']:.3g} m/s  sweeps {info['sweeps']:3d}  "
-                       f"still {info['quiet_s']:.2f} s  [{info['wall_s']:.0f} s]", file=stream)
+            log.info(f"  {info['stage']:<11} t = {info['t']:7.3f} s  step {info['steps']:6d}  "
+                     f"KE = {info['kinetic_energy']:.3g} J ({info['ke_ratio']:.2g} of peak)  "
+                     f"max v = {info['max_velocity']:.3g} m/s  sweeps {info['sweeps']:3d}  "
+                     f"still {info['quiet_s']:.2f} s  [{info['wall_s']:.0f} s]")
         elif stage == "deposit":
-            click.echo("  depositing ...", file=stream)
+            log.info("  depositing ...")
         elif stage == "build":
-            click.echo(f"  {info['n_disks']} disks deposited; relaxing under gravity", file=stream)
+            log.info(f"  {info['n_disks']} disks deposited; relaxing under gravity")
         elif stage == "bonds":
-            click.echo(f"  {info['n_bonds']} bonds created: " + ", ".join(
-                f"{k} {v}" for k, v in info["by_kind"].items()), file=stream)
+            log.info(f"  {info['n_bonds']} bonds created: " + ", ".join(
+                f"{k} {v}" for k, v in info["by_kind"].items()))
         elif stage == "cache" and info.get("waiting"):
-            click.echo(f"  waiting for another preparation of this scene ({info['path']})",
-                       file=stream)
+            log.info(f"  waiting for another preparation of this scene ({info['path']})")
         elif stage == "cache":
-            click.echo(f"  {'loaded from' if info['hit'] else 'cached in'} {info['path']}",
-                       file=stream)
+            log.info(f"  {'loaded from' if info['hit'] else 'cached in'} {info['path']}")
 
     return progress
 
@@ -90,7 +91,7 @@ def prepare_command(ctx: click.Context, case: Path, out_dir: Path | None, cache_
     if out_dir is not None:  # before any work
         require_writable(out_dir, "the figures folder (--out)",
                          "choose a writable folder with --out, or fix its permissions")
-    progress = None if as_json else _progress_printer(sys.stderr)
+    progress = None if as_json else _progress_logger()
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RelaxationWarning)  # reported below, loudly

@@ -17,6 +17,7 @@ from pathlib import Path
 import click
 
 from slidesim.cli_guard import EXIT_BAD_INPUT, FiniteFloat, emit_error, guarded
+from slidesim.cli_logging import shows_progress
 
 
 def _resume_hint(kwargs) -> str:
@@ -103,7 +104,7 @@ def _le_text(s: dict, le: dict, fmt) -> str:
 @click.option("--json", "as_json", is_flag=True, help="Print summary.json instead of text.")
 @click.option("--cache-dir", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Cache of relaxed scenes (default <case dir>/.slidesim-cache).")
-@click.option("--no-progress", is_flag=True, help="No progress bar.")
+@click.option("--no-progress", is_flag=True, help="No progress bar (-q hides it too).")
 @click.pass_context
 @guarded(_resume_hint)
 def run_command(ctx, case: Path, out: Path | None, resume: bool, overwrite: bool,
@@ -124,7 +125,8 @@ def run_command(ctx, case: Path, out: Path | None, resume: bool, overwrite: bool
     loaded = load_case(case)
     out = out or _default_out(case)
     result = run_case(loaded, out, resume=resume, until=until, vtk=vtk,
-                      progress=not no_progress and not as_json, cache_dir=cache_dir,
+                      progress=not no_progress and not as_json and shows_progress(),
+                      cache_dir=cache_dir,
                       overwrite=overwrite)
     if as_json:
         click.echo(json.dumps(result.summary, ensure_ascii=False))

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import copy
 import json
+import logging
 import math
 import time
 import warnings
@@ -56,6 +57,8 @@ from slidesim.run_summary import (  # noqa: F401  (re-exported: tests, docs)
     phase_times,
     static_phase_check,
 )
+
+log = logging.getLogger(__name__)
 
 CHECKPOINT_NAME = checkpoint.NAME
 RESULT_NAME = "result.h5"
@@ -271,6 +274,7 @@ def _run_claimed(scene: RunScene, out: Path, saved: dict | None, until: float | 
                                                       steps_done), scene.identity())
 
     _install_removal_tracking(sim, recorder)
+    _log_settings(scene, saved is not None)
     status = None
     bar = _progress_bar(settings, t_rel(), progress)
     wall_start = time.perf_counter()
@@ -312,6 +316,9 @@ def _run_claimed(scene: RunScene, out: Path, saved: dict | None, until: float | 
             bar.update(max(0.0, t_rel() - bar.n))
             bar.close()
     wall = wall_before + time.perf_counter() - wall_start
+    log.debug("stepping: %d steps in %.1f s wall (%.0f steps/s), %d not converged, status %s",
+              steps_done, wall, steps_done / wall if wall > 0 else 0.0, sim.nonconverged_steps,
+              status)
     if error is None:
         write_checkpoint(wall)  # before the closing frame, so a resumed run records the same frames
     if recorder.frames["time"][-1] < t_rel() - 0.5 * sim.dt:
@@ -325,6 +332,18 @@ def _run_claimed(scene: RunScene, out: Path, saved: dict | None, until: float | 
     _write_diverged_outputs(scene, recorder, out, wall, steps_done, vtk, figures,
                             {**extra_summary, "error": str(error)})
     raise SolverDivergedError(f"{error} (partial outputs and summary.json in {out})") from error
+
+
+def _log_settings(scene: RunScene, resumed: bool) -> None:
+    sim, settings = scene.sim, scene.settings
+    solver = sim.solver
+    log.debug("solver: %s, dt %.3g s, theta %g, tolerance %.3g (%s), sweeps %d to %d; "
+              "%d disks, %d contacts", solver.method, sim.dt, sim.theta, solver.tolerance,
+              solver.measure, solver.min_sweeps, solver.max_sweeps, sim.disks.n, sim.contacts.n)
+    log.debug("run: %s, until %s s, output every %g s, checkpoint every %d steps, triggers end "
+              "at %g s", "resumed from the checkpoint" if resumed else "from the relaxed state",
+              settings.duration_s, settings.output_interval_s, settings.checkpoint_every,
+              settings.trigger_end_s)
 
 
 def _write_diverged_outputs(scene: RunScene, recorder: "Recorder", out: Path, wall: float,
@@ -664,23 +683,22 @@ def _report_dict(report) -> Any:
     return str(report)
 
 
-_LAST_PRINT = [0.0]
+_LAST_LOG = [0.0]
 
 
-def _prep_progress(stage: str, info: dict) -> None:  # pragma: no cover - printing only
-    import sys
-
+def _prep_progress(stage: str, info: dict) -> None:
+    """The preparation's stages as INFO log lines (a relaxation line at most every 5 s)."""
     if stage == "relax":
-        if time.perf_counter() - _LAST_PRINT[0] < 5.0:
+        if time.perf_counter() - _LAST_LOG[0] < 5.0:
             return
-        _LAST_PRINT[0] = time.perf_counter()
+        _LAST_LOG[0] = time.perf_counter()
         text = ", ".join(f"{k} {v:.3g}" if isinstance(v, float) else f"{k} {v}"
                          for k, v in list(info.items())[:6])
     elif stage == "done":
         text = f"{info.get('n_disks')} disks, from cache: {info.get('from_cache')}"
     else:
         text = ", ".join(f"{k} {v}" for k, v in info.items())
-    print(f"[prepare] {stage}: {text}", file=sys.stderr, flush=True)
+    log.info("[prepare] %s%s", stage, f": {text}" if text else "")
 
 
 def run_case(case, out_dir, resume: bool = False, until: float | None = None, vtk: bool = True,

@@ -15,6 +15,7 @@ number I = γ̇ ⟨d⟩/√(p/ρ) with γ̇ = v/(10⟨d⟩ sin 60°) (3.9).
 
 from __future__ import annotations
 
+import logging
 import math
 import time
 import warnings
@@ -31,6 +32,8 @@ from slidesim.labtests.mohr_coulomb import (
     fit_envelope,
 )
 from slidesim.labtests.sample import Sample
+
+log = logging.getLogger(__name__)
 
 I_WARN = 1e-2
 
@@ -589,8 +592,7 @@ def run_series(sample: Sample, pressures, mu_s: float, mu_r: float, sigma_a: flo
         try:
             tests.append(run_biaxial(sample, p, mu_s, mu_r, sigma_a, settings))
         except SolverDivergedError as exc:  # one retry with half the time step
-            warnings.warn(f"biaxial p = {p:g} N/m diverged ({exc}); retrying with dt/2",
-                          RuntimeWarning, stacklevel=2)
+            log.warning("biaxial p = %g N/m diverged (%s); retrying with dt/2", p, exc)
             retry = run_biaxial(sample, p, mu_s, mu_r, sigma_a,
                                 replace(settings, dt=0.5 * settings.dt))
             retry.retries = 1

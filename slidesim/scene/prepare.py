@@ -26,6 +26,7 @@ loads its result.
 from __future__ import annotations
 
 import json
+import logging
 import time
 import warnings
 import zipfile
@@ -45,6 +46,8 @@ from slidesim.scene.deposition import Packing, deposit
 from slidesim.scene.relax import (RelaxationCriterion, RelaxationNotReachedError,
                                   RelaxationWarning, SlopeRelaxation, bond_counts, relax_slope)
 from slidesim.scene.sizes import SieveCurve, UniformByNumber, UniformByVolume
+
+log = logging.getLogger(__name__)
 
 PREPARE_FORMAT = 5
 """Bumped when the preparation procedure or the cache file layout changes."""
@@ -205,8 +208,8 @@ def load_scene(path: Path, case, key: str):
     # for an empty file) or json, each with its own exception
     except (OSError, EOFError, ValueError, KeyError, TypeError, zipfile.BadZipFile,
             zlib.error) as exc:
-        warnings.warn(f"ignoring unreadable scene cache {path} ({type(exc).__name__}: {exc}); "
-                      "rebuilding it", RuntimeWarning, stacklevel=3)
+        log.warning("ignoring unreadable scene cache %s (%s: %s); rebuilding it", path,
+                    type(exc).__name__, exc)
         return None
     try:
         report = SlopeRelaxation.from_dict(meta["relaxation"])
@@ -215,8 +218,7 @@ def load_scene(path: Path, case, key: str):
             raise ValueError("the number of disks differs from the packing's")
         sim.load_state_dict(state)
     except (KeyError, TypeError, ValueError) as exc:
-        warnings.warn(f"ignoring inconsistent scene cache {path}: {exc!r}", RuntimeWarning,
-                      stacklevel=3)
+        log.warning("ignoring inconsistent scene cache %s (%r); rebuilding it", path, exc)
         return None
     return sim, packing, report
 
@@ -229,6 +231,9 @@ def _load_timed(path: Path | None, case, key: str, timings: dict):
     loaded = load_scene(path, case, key)
     if loaded is not None:
         timings["load"] = time.perf_counter() - t
+        log.debug("scene cache hit: %s (read in %.2f s)", path, timings["load"])
+    else:
+        log.debug("scene cache miss: %s", path)
     return loaded
 
 
@@ -316,6 +321,7 @@ def prepare(case, cache_dir: str | Path | None = None, progress: Progress | None
     if out_dir is not None:
         scene.figures = write_figures(scene, case, out_dir)
     timings["total"] = time.perf_counter() - start
+    log.debug("preparation timings: %s", ", ".join(f"{k} {v:.2f} s" for k, v in timings.items()))
     notify("done", scene.summary())
     return scene
 

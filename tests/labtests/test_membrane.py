@@ -2,6 +2,7 @@
 gradient of p × the enclosed area, a frictionless sample (μ_s = 0, σ_a = 0) no longer runs
 away, and run_series records its Δt/2 retries."""
 
+import logging
 import math
 
 import numpy as np
@@ -97,7 +98,7 @@ def test_frictionless_strength_is_that_of_a_frictionless_packing(frictionless):
     assert sin_mob < sin_peak < 1 / 3, math.degrees(math.asin(sin_peak))
 
 
-def test_run_series_records_the_dt_half_retry(monkeypatch):
+def test_run_series_records_the_dt_half_retry(monkeypatch, caplog):
     sample = make_sample(100, seed=4)
     settings = BiaxialSettings(strain_max=0.01, confine_time=0.2, ramp_time=0.2,
                                max_sweeps=50)
@@ -111,8 +112,9 @@ def test_run_series_records_the_dt_half_retry(monkeypatch):
         return real(sample, p, *args, **kw)
 
     monkeypatch.setattr(biaxial, "run_biaxial", flaky)
-    with pytest.warns(RuntimeWarning, match="retrying with dt/2"):
+    with caplog.at_level(logging.WARNING, logger="slidesim"):
         series = run_series(sample, [1e6, 2e6], 0.3, 0.1, 0.0, settings)
+    assert "retrying with dt/2" in caplog.text
     first, second = series.tests
     assert first.retries == 1 and second.retries == 0
     assert first.dt == pytest.approx(0.5 * second.dt * math.sqrt(2.0))  # Δt/2, then √(p_ref/p)

@@ -1,6 +1,8 @@
 """prepare(): the pipeline, the cache (hit, identical state, invalidation), figures, CLI."""
 
 import json
+import logging
+import re
 import warnings
 
 import numpy as np
@@ -74,7 +76,7 @@ def test_cache_hit_gives_the_identical_scene(prepared):
         np.testing.assert_array_equal(a[name], b[name], err_msg=name)
 
 
-def test_cache_key_change_invalidates(tmp_path):
+def test_cache_key_change_invalidates(tmp_path, caplog):
     case = tiny_case(tmp_path)
     cache = tmp_path / "cache"
     first = prepare(case, cache_dir=cache)
@@ -89,8 +91,9 @@ def test_cache_key_change_invalidates(tmp_path):
     # a file whose stored key differs (e.g. renamed) is not used; an unreadable one is rebuilt
     assert load_scene(first.cache_path, changed, other.cache_key) is None
     first.cache_path.write_bytes(b"not a cache file")
-    with pytest.warns(RuntimeWarning, match="unreadable scene cache"):
+    with caplog.at_level(logging.WARNING, logger="slidesim"):
         rebuilt = prepare(case, cache_dir=cache)
+    assert "unreadable scene cache" in caplog.text
     assert not rebuilt.from_cache and prepare(case, cache_dir=cache).from_cache
     no_cache = prepare(case, use_cache=False)
     assert not no_cache.from_cache and no_cache.cache_path is None
@@ -159,7 +162,7 @@ def test_medium_slab_comes_to_rest_with_its_sweep_floor():
 
 # ------------------------------------------------------------------ issue 18: hostile inputs
 @pytest.mark.parametrize("how", ["empty", "truncated", "garbage", "flipped"])
-def test_a_damaged_cache_entry_is_rebuilt(prepared, tmp_path, how):
+def test_a_damaged_cache_entry_is_rebuilt(prepared, tmp_path, how, caplog):
     """Defect 9: a truncated cache gave a BadZipFile traceback, an empty one EOFError
     (click's "Aborted!"), although the docs said a bad entry is rebuilt."""
     case, scene, _, base = prepared
@@ -171,8 +174,9 @@ def test_a_damaged_cache_entry_is_rebuilt(prepared, tmp_path, how):
     entry.write_bytes({"empty": b"", "truncated": data[:middle], "garbage": b"\x01\x02" * 500,
                        "flipped": data[:middle] + bytes([data[middle] ^ 0xFF])
                        + data[middle + 1:]}[how])
-    with pytest.warns(RuntimeWarning, match="unreadable scene cache .* rebuilding"):
+    with caplog.at_level(logging.WARNING, logger="slidesim"):
         rebuilt = prepare(case, cache_dir=cache)
+    assert re.search("unreadable scene cache .* rebuilding", caplog.text)
     assert not rebuilt.from_cache
     assert prepare(case, cache_dir=cache).from_cache  # and the rebuilt entry is good
     # the same scene as the first preparation's (read from its cache: `prepared`'s own sim
