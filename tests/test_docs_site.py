@@ -43,7 +43,9 @@ def test_site_builds_strict(tmp_path):
     assert "WARNING" not in result.stderr, result.stderr
     home = (tmp_path / "site" / "index.html").read_text(encoding="utf-8")
     assert "Quick start" in home and "--8&lt;--" not in home  # the README, included
-    assert (tmp_path / "site" / "notebooks" / "jiufengershan" / "index.html").is_file()
+    notebook = (tmp_path / "site" / "notebooks" / "jiufengershan" / "index.html").read_text(
+        encoding="utf-8")
+    assert "1953 disks" in notebook and "data:image/png" in notebook  # with its committed outputs
     assert (tmp_path / "site" / "cli" / "index.html").is_file()
 
 
@@ -54,20 +56,23 @@ def test_every_page_is_in_the_nav():
     assert pages == set(_nav_pages(config["nav"]))
 
 
-@pytest.mark.parametrize("mistake, words", [
-    ("[the cases](../cases/jiufengershan/README.md)", "not found among documentation files"),
-    ("[a section](sections.md#no-such-heading)", "does not contain an anchor"),
-])
-def test_a_broken_link_fails_the_build(tmp_path, mistake, words):
-    """Strictness is real: a link out of docs/ or to a missing anchor stops the build."""
+def test_a_broken_link_fails_the_build(tmp_path):
+    """Strictness is real: a link out of docs/ or to a missing anchor stops the build (one
+    build, each mistake named)."""
     _require_mkdocs()
+    mistakes = {
+        "[the cases](../cases/jiufengershan/README.md)": "not found among documentation files",
+        "[a section](sections.md#no-such-heading)": "does not contain an anchor",
+    }
     docs = tmp_path / "docs"
     shutil.copytree(DOCS, docs, ignore=shutil.ignore_patterns(".ipynb_checkpoints"))
     with open(docs / "api.md", "a", encoding="utf-8") as page:
-        page.write(f"\nSee {mistake}.\n")
+        page.write("".join(f"\nSee {link}.\n" for link in mistakes))
     config = yaml.safe_load((ROOT / "mkdocs.yml").read_text(encoding="utf-8"))
     config["docs_dir"] = str(docs)
     (tmp_path / "mkdocs.yml").write_text(yaml.safe_dump(config), encoding="utf-8")
     result = _build(tmp_path / "mkdocs.yml", tmp_path / "site")
     assert result.returncode != 0
-    assert words in result.stderr, result.stderr
+    for link, words in mistakes.items():
+        assert words in result.stderr and link.split("(")[1].rstrip(")") in result.stderr, \
+            result.stderr
