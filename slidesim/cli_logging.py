@@ -40,10 +40,8 @@ class _EchoHandler(logging.Handler):
 
 class _Formatter(logging.Formatter):
     def format(self, record: logging.LogRecord) -> str:
-        if record.levelno <= logging.DEBUG:  # which module: slidesim.scene.prepare → scene.prepare
-            where = record.name.removeprefix(LOGGER_NAME + ".") if record.name != LOGGER_NAME \
-                else LOGGER_NAME
-            return f"debug [{where}]: {record.getMessage()}"
+        if record.levelno <= logging.DEBUG:  # the module: slidesim.scene.prepare → scene.prepare
+            return f"debug [{record.name.removeprefix(LOGGER_NAME + '.')}]: {record.getMessage()}"
         return _PREFIX.get(record.levelno, "") + record.getMessage()
 
 
