@@ -96,7 +96,7 @@ def test_calibrate_cli_json(tmp_path):
     out = CliRunner().invoke(calibrate_command, ["--phi-peak", "38.5", "--cohesion", "88e3",
                                                  "--table", str(path), "--json"])
     assert out.exit_code == 0, out.output
-    d = json.loads(out.output)
+    d = json.loads(out.stdout)
     assert d["matched"] and set(d["parameters"]) == {"mu_s", "mu_r", "sigma_a_pa"}
     text = CliRunner().invoke(calibrate_command, ["--phi-peak", "60", "--cohesion", "88e3",
                                                   "--table", str(path)])

@@ -257,7 +257,7 @@ def test_check_exit_codes_and_output():
 
     as_json = runner.invoke(check_command, [str(JIU / "full.yaml"), "--json"])
     assert as_json.exit_code == 0
-    data = json.loads(as_json.output)
+    data = json.loads(as_json.stdout)
     assert data["materials"]["L1"]["grains"]["d_max_m"] == 4.0
 
     bad = runner.invoke(check_command, [str(CASES / "broken" / "unknown_line_name.yaml")])
@@ -266,7 +266,7 @@ def test_check_exit_codes_and_output():
 
     bad_json = runner.invoke(check_command, [str(CASES / "broken" / "dt_too_large.yaml"), "--json"])
     assert bad_json.exit_code == 2
-    report = json.loads(bad_json.output)
+    report = json.loads(bad_json.stdout)
     assert report["valid"] is False
     assert report["errors"][0]["path"] == "solver.dt_s"
     assert "solver.dt_s" in report["errors"][0]["fix"]

@@ -21,7 +21,7 @@ def test_verify_cli_json_and_exit_code():
     result = CliRunner().invoke(main, ["verify", "--json", "--case", "static_column",
                                        "--case", "restitution"])
     assert result.exit_code == 0, result.output
-    report = json.loads(result.output)
+    report = json.loads(result.stdout)
     assert report["passed"] is True
     assert {"name", "expected", "measured", "error", "tolerance", "passed"} <= set(report["cases"][0])
 

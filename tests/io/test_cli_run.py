@@ -17,7 +17,7 @@ def test_bad_case_exits_2():
     broken = ROOT / "cases" / "broken" / "unknown_key.yaml"
     result = CliRunner().invoke(run_command, [str(broken), "--out", "/tmp/never", "--json"])
     assert result.exit_code == 2
-    assert json.loads(result.output)["ok"] is False
+    assert json.loads(result.stdout)["ok"] is False
 
 
 def test_missing_case_exits_2(tmp_path):
@@ -37,14 +37,14 @@ def test_run_case_end_to_end_and_resume(tmp_path):
     cache = str(tmp_path / "cache")
     full = _run("--out", str(tmp_path / "full"), "--cache-dir", cache, "--json", "--no-vtk")
     assert full.exit_code == 0, full.output
-    s = json.loads(full.output)
+    s = json.loads(full.stdout)
     assert s["status"] == "equilibrium" and s["n_disks"] > 10
     assert s["sim_time_s"] >= 0.5 - 1e-9  # not before the water table stopped rising
     assert s["prepared_from_cache"] is False
     part = _run("--out", str(tmp_path / "part"), "--cache-dir", cache, "--until", "0.2",
                 "--json", "--no-vtk")
-    assert json.loads(part.output)["status"] == "until"
-    assert json.loads(part.output)["prepared_from_cache"] is True
+    assert json.loads(part.stdout)["status"] == "until"
+    assert json.loads(part.stdout)["prepared_from_cache"] is True
     done = _run("--out", str(tmp_path / "part"), "--cache-dir", cache, "--resume", "--json",
                 "--no-vtk")
     assert done.exit_code == 0, done.output
@@ -60,7 +60,7 @@ def test_resume_without_checkpoint_exits_2(tmp_path):
     pytest.importorskip("slidesim.scene.prepare")
     r = _run("--out", str(tmp_path), "--cache-dir", str(tmp_path / "c"), "--resume", "--json")
     assert r.exit_code == 2
-    assert "no checkpoint" in json.loads(r.output)["error"]
+    assert "no checkpoint" in json.loads(r.stdout)["error"]
 
 
 # ------------------------------------------------------------------ issue 18: hostile inputs
@@ -86,7 +86,7 @@ def test_a_crafted_checkpoint_is_refused_with_exit_2(tmp_path, cache):
         "__reduce__": lambda self: (open, (str(marker), "w"))})()))
     r = _run("--out", str(tmp_path), "--cache-dir", str(cache), "--resume", "--json")
     assert r.exit_code == 2, r.output
-    error = json.loads(r.output)["error"]
+    error = json.loads(r.stdout)["error"]
     assert "checkpoint.pkl" in error and "without --resume" in error
     assert not marker.exists()
 
@@ -99,7 +99,7 @@ def test_unwritable_out_is_refused_before_the_preparation(tmp_path):
     cache_dir = tmp_path / "cache"
     r = _run("--out", str(blocker / "out"), "--cache-dir", str(cache_dir), "--json")
     assert r.exit_code == 2, r.output
-    assert "output folder (--out)" in json.loads(r.output)["error"]
+    assert "output folder (--out)" in json.loads(r.stdout)["error"]
     assert _entries(cache_dir) == []  # nothing was prepared
 
 
@@ -108,7 +108,7 @@ def test_unwritable_cache_is_refused_before_the_preparation(tmp_path):
     blocker.write_text("")
     r = _run("--out", str(tmp_path / "out"), "--cache-dir", str(blocker / "cache"), "--json")
     assert r.exit_code == 2, r.output
-    error = json.loads(r.output)["error"]
+    error = json.loads(r.stdout)["error"]
     assert "scene cache folder" in error and "--cache-dir" in error
     assert not (tmp_path / "out" / "result.h5").exists()
 
@@ -125,7 +125,7 @@ def test_read_only_out_folder_is_refused_before_the_preparation(tmp_path):
         r = _run("--out", str(out), "--cache-dir", str(tmp_path / "cache"), "--json")
     finally:
         out.chmod(0o700)
-    assert r.exit_code == 2 and "permission denied" in json.loads(r.output)["error"]
+    assert r.exit_code == 2 and "permission denied" in json.loads(r.stdout)["error"]
     assert _entries(tmp_path / "cache") == []
 
 
@@ -139,7 +139,7 @@ def test_a_second_run_into_the_same_folder_fails_at_once(tmp_path):
     with FileLock(tmp_path / LOCK_NAME):  # the first run, still going
         r = _run("--out", str(tmp_path), "--cache-dir", str(cache_dir), "--json")
     assert r.exit_code == 2, r.output
-    assert "in use by another slidesim run" in json.loads(r.output)["error"]
+    assert "in use by another slidesim run" in json.loads(r.stdout)["error"]
     assert _entries(cache_dir) == []
 
 
@@ -148,10 +148,10 @@ def test_a_run_is_not_overwritten_without_overwrite(tmp_path, cache):
             "--until", "0.01")
     assert _run(*args).exit_code == 0
     again = _run(*args)
-    assert again.exit_code == 2 and "--overwrite" in json.loads(again.output)["error"]
+    assert again.exit_code == 2 and "--overwrite" in json.loads(again.stdout)["error"]
     assert _run(*args, "--overwrite").exit_code == 0
     both = _run(*args, "--overwrite", "--resume")
-    assert both.exit_code == 2 and "give one of them" in json.loads(both.output)["error"]
+    assert both.exit_code == 2 and "give one of them" in json.loads(both.stdout)["error"]
 
 
 def test_ctrl_c_exits_130_with_a_true_resume_hint(tmp_path, cache, monkeypatch):
@@ -178,14 +178,14 @@ def test_ctrl_c_exits_130_with_a_true_resume_hint(tmp_path, cache, monkeypatch):
     monkeypatch.setattr(run_module, "scene_from_case", with_interrupt)
     r = _run("--out", str(tmp_path), "--cache-dir", str(cache), "--json", "--no-vtk")
     assert r.exit_code == 130, r.output
-    out = json.loads(r.output)
+    out = json.loads(r.stdout)
     assert "--resume" in out["error"] and str(tmp_path) in out["error"]
     assert (tmp_path / "checkpoint.npz").is_file()
     monkeypatch.setattr(run_module, "scene_from_case", original)
     done = _run("--out", str(tmp_path), "--cache-dir", str(cache), "--json", "--no-vtk",
                 "--resume")
     assert done.exit_code == 0, done.output
-    assert json.loads(done.output)["status"] == "equilibrium"
+    assert json.loads(done.stdout)["status"] == "equilibrium"
 
 
 def _case_with(tmp_path: Path, relaxation_extra: str) -> Path:
@@ -205,7 +205,7 @@ def test_a_slope_that_did_not_relax_stops_the_run_with_exit_3(tmp_path):
     r = CliRunner().invoke(run_command, [str(case), "--out", str(tmp_path / "out"),
                                          "--cache-dir", str(tmp_path / "c"), "--json"])
     assert r.exit_code == 3, r.output
-    error = json.loads(r.output)["error"]
+    error = json.loads(r.stdout)["error"]
     assert "max_time_s = 0.05" in error and "threshold" in error
     assert "allow_unrelaxed: true" in error
     assert not (tmp_path / "out" / "summary.json").exists()
@@ -217,5 +217,5 @@ def test_an_unrelaxed_slope_runs_when_the_case_allows_it(tmp_path):
                                          "--cache-dir", str(tmp_path / "c"), "--json",
                                          "--no-vtk", "--until", "0.05"])
     assert r.exit_code == 0, r.output
-    s = json.loads(r.output)
+    s = json.loads(r.stdout)
     assert s["status"] == "until_unrelaxed" and s["preparation_relaxed"] is False

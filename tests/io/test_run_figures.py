@@ -112,9 +112,9 @@ def test_plot_command_redraws_from_the_result(tiny_result, tmp_path):
                                     "--format", "png,svg", "--out", str(tmp_path), "--json"])
     assert out.exit_code == 0, out.output
     assert sorted(p.name for p in tmp_path.iterdir()) == ["energy.png", "energy.svg"]
-    assert json.loads(out.output)["figures"][0].endswith("energy.png")
+    assert json.loads(out.stdout)["figures"][0].endswith("energy.png")
     bad = CliRunner().invoke(main, ["plot", str(tmp_path / "energy.png"), "--json"])
-    assert bad.exit_code == 2 and "not a readable result file" in json.loads(bad.output)["error"]
+    assert bad.exit_code == 2 and "not a readable result file" in json.loads(bad.stdout)["error"]
     missing = CliRunner().invoke(main, ["plot", str(tmp_path / "none.h5")])
     assert missing.exit_code == 2 and "Traceback" not in missing.output
     unknown = CliRunner().invoke(main, ["plot", str(tiny_result.result_path), "--only", "pie"])

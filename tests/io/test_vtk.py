@@ -168,7 +168,7 @@ def test_export_vtk_command(tiny_result, tmp_path):
         out = CliRunner().invoke(export_vtk_command, [str(tiny_result.result_path),
                                                       str(tmp_path / "v"), "--every", str(every),
                                                       "--json"])
-        frames = json.loads(out.output)["frames"]
+        frames = json.loads(out.stdout)["frames"]
         listed = (tmp_path / "v" / "result.pvd").read_text().count("<DataSet")
         assert frames == listed == (4 if every == 1 else 3)  # 0, 2 and the last, 3
     bad = CliRunner().invoke(export_vtk_command, [str(tmp_path / "missing.h5"), str(tmp_path)])
@@ -203,7 +203,7 @@ def test_export_vtk_refuses_a_corrupted_result(tiny_result, tmp_path, dataset):
     result = CliRunner().invoke(export_vtk_command, [str(broken), str(tmp_path / "v"),
                                                      "--json"])
     assert result.exit_code == 2, result.output
-    error = json.loads(result.output)["error"]
+    error = json.loads(result.stdout)["error"]
     assert dataset in error and ("corrupted" in error or "damaged" in error)
     assert not (tmp_path / "v" / "result.pvd").exists()
 

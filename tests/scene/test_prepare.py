@@ -129,7 +129,7 @@ def test_cli(tmp_path):
     out = tmp_path / "out"
     result = runner.invoke(prepare_command, [str(path), "--out", str(out), "--json"])
     assert result.exit_code == 0, result.output
-    summary = json.loads(result.output)
+    summary = json.loads(result.stdout)
     assert summary["ok"] and summary["relaxation"]["reached"] and not summary["from_cache"]
     assert (out / "section.png").is_file() and (out / "relaxed.png").is_file()
     assert json.loads((out / "preparation.json").read_text())["n_disks"] == summary["n_disks"]
@@ -235,6 +235,6 @@ def test_cli_not_relaxed_exits_3_naming_the_criterion(tmp_path):
     result = CliRunner().invoke(prepare_command, [str(path), "--json", "--out",
                                                   str(tmp_path / "out")])
     assert result.exit_code == 3, result.output
-    summary = json.loads(result.output)
+    summary = json.loads(result.stdout)
     assert summary["ok"] is False and "max_time_s = 0.05" in summary["error"]
     assert (tmp_path / "out" / "preparation.json").is_file()  # the numbers stay inspectable
