@@ -232,14 +232,13 @@ def _load_timed(path: Path | None, case, key: str, timings: dict):
     if loaded is not None:
         timings["load"] = time.perf_counter() - t
         log.debug("scene cache hit: %s (read in %.2f s)", path, timings["load"])
-    else:
-        log.debug("scene cache miss: %s", path)
     return loaded
 
 
 def _build(case, path: Path | None, key: str, notify: Progress, timings: dict,
            raise_if_not_relaxed: bool, equilibrate: bool):
     """Deposit, build, relax and bond the scene (and cache it at ``path``)."""
+    log.debug("scene cache miss: %s; building the scene", path if path else "no cache")
     t = time.perf_counter()
     notify("deposit", {})
     packing = deposit_case(case)
