@@ -24,11 +24,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from slidesim.engine import coloured_gs
 from slidesim.engine.contact_rows import IMP_N, OMEGA, VX, VY, pack, unpack
 from slidesim.engine.delassus import incidence, scatter
-from slidesim.engine.gauss_seidel import converged_after, sweep_groups
-from slidesim.engine.nlgs import sweep_measure
+from slidesim.engine.gauss_seidel import converged_after, measured_sweep, sweep_groups
 from slidesim.state import DISK_DISK
 
 DEPTH = 5
@@ -102,7 +100,7 @@ def solve(p, b, params, coloured):
         scale[3 * s] = np.sqrt(p.inv_mn[c])
         scale[3 * s + 1] = np.sqrt(p.inv_mt[c])
         scale[3 * s + 2] = np.sqrt(p.inv_mr[c])
-    order, colour_ptr, offsets, partial = sweep_groups(p, b, coloured)
+    groups = sweep_groups(p, b, coloured)
     rows = pack(p, b, DISK_DISK)
     x = np.empty(size)
     xg = np.empty(size)
@@ -125,12 +123,8 @@ def solve(p, b, params, coloured):
     converged = False
     previous_sum_n = 0.0
     while sweeps < params.max_sweeps:
-        backward = params.symmetric and (sweeps % 2 == 1)
-        change, total, sum_n, du_max = coloured_gs.sweep(order, colour_ptr, offsets, rows,
-                                                         backward, params.relaxation, partial)
+        measure, previous_sum_n = measured_sweep(groups, rows, params, sweeps, previous_sum_n)
         sweeps += 1
-        measure, previous_sum_n = sweep_measure(params.measure, change, total, sum_n, du_max,
-                                                previous_sum_n)
         if np.isnan(measure):
             break
         if converged_after(params, sweeps, measure):

@@ -39,24 +39,31 @@ def converged_after(params, sweeps, measure):
 
 
 @njit(cache=True)
+def measured_sweep(groups, rows, params, sweeps, previous_sum_n):
+    """Sweep number ``sweeps`` (0-based; backward every second one if ``params.symmetric``)
+    over ``groups`` = (order, colour_ptr, offsets, partial); returns (measure, ΣN to keep)."""
+    order, colour_ptr, offsets, partial = groups
+    backward = params.symmetric and (sweeps % 2 == 1)
+    change, size, sum_n, du_max = coloured_gs.sweep(order, colour_ptr, offsets, rows, backward,
+                                                    params.relaxation, partial)
+    return sweep_measure(params.measure, change, size, sum_n, du_max, previous_sum_n)
+
+
+@njit(cache=True)
 def solve(p, b, params, coloured):
     """Sweeps until the convergence measure < tolerance (after ``min_sweeps``) or
     ``max_sweeps``. On entry ``b`` holds the warm-started velocities, on return v⁺, and
     ``p.impulse`` the solution. Returns (sweeps, final measure, converged); a NaN measure stops
     the sweeps (not converged)."""
-    order, colour_ptr, offsets, partial = sweep_groups(p, b, coloured)
+    groups = sweep_groups(p, b, coloured)
     rows = pack(p, b, DISK_DISK)
     sweeps = 0
     measure = 0.0
-    converged = order.shape[0] == 0
+    converged = groups[0].shape[0] == 0
     previous_sum_n = 0.0
     while not converged and sweeps < params.max_sweeps:
-        backward = params.symmetric and (sweeps % 2 == 1)
-        change, size, sum_n, du_max = coloured_gs.sweep(order, colour_ptr, offsets, rows,
-                                                        backward, params.relaxation, partial)
+        measure, previous_sum_n = measured_sweep(groups, rows, params, sweeps, previous_sum_n)
         sweeps += 1
-        measure, previous_sum_n = sweep_measure(params.measure, change, size, sum_n, du_max,
-                                                previous_sum_n)
         if np.isnan(measure):
             break
         converged = converged_after(params, sweeps, measure)
