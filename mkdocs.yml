@@ -53,6 +53,7 @@ nav:
   - Checks:
       - Verification: verification.md
       - Benchmarks: benchmarks.md
+      - Peers' table (generated): figures/benchmarks/peers_column.md
   - Results:
       - Jiufengershan case: jiufengershan.md
       - Ensembles and studies: ensembles.md
