@@ -15,7 +15,8 @@ import warnings
 
 import click
 
-from slidesim.cli_guard import EXIT_FAILED, EXIT_OK, FiniteFloat, emit_error, guarded
+from slidesim.cli_guard import (EXIT_FAILED, EXIT_OK, FiniteFloat, cluster_options, emit_error,
+                                 guarded)
 from slidesim.errors import InputError
 
 log = logging.getLogger(__name__)
@@ -29,12 +30,7 @@ def _bad_input(message: str) -> None:
 @click.argument("spec_path", metavar="SPEC", type=click.Path(dir_okay=False))
 @click.option("--out", "out_path", type=click.Path(dir_okay=False), required=True,
               help="table file (JSON); created, or extended with the points it lacks")
-@click.option("--scheduler", default=None, metavar="ADDRESS",
-              help="address of a running Dask scheduler (tcp://host:8786); default: a "
-                   "LocalCluster of one single-threaded process per CPU; 'synchronous': in "
-                   "this process, one point at a time")
-@click.option("--workers", "n_workers", type=click.IntRange(min=1), default=None,
-              help="LocalCluster workers (default: the CPU count, at most one per point)")
+@cluster_options("point")
 @click.option("--retry-failed", is_flag=True, help="rerun the points stored as failed")
 @click.option("--json", "as_json", is_flag=True, help="print the report as one JSON object")
 @guarded()

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import click
 
-from slidesim.cli_guard import EXIT_FAILED, EXIT_OK, guarded
+from slidesim.cli_guard import EXIT_FAILED, EXIT_OK, cluster_options, guarded
 
 
 def _continue_hint(kwargs) -> str:
@@ -46,12 +46,7 @@ def _outcome_text(outcome: dict, summary: dict | None) -> str:
                    "k = 0..N-1")
 @click.option("--out", "out", type=click.Path(file_okay=False, path_type=Path), required=True,
               help="ensemble folder: ensemble.json, members/<id>/, the tables")
-@click.option("--scheduler", default=None, metavar="ADDRESS",
-              help="address of a running Dask scheduler (tcp://host:8786); default: a "
-                   "LocalCluster of one single-threaded process per CPU; 'synchronous': in "
-                   "this process, one member at a time")
-@click.option("--workers", "n_workers", type=click.IntRange(min=1), default=None,
-              help="LocalCluster workers (default: the CPU count, at most one per member)")
+@cluster_options("member")
 @click.option("--vtk/--no-vtk", default=False, show_default=True,
               help="keep each member's VTK series")
 @click.option("--figures/--no-figures", default=True, show_default=True,

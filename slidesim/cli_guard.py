@@ -191,3 +191,21 @@ class FiniteFloat(click.ParamType):
 
     def __repr__(self) -> str:
         return f"FiniteFloat(min={self.min}, max={self.max})"
+
+
+def cluster_options(unit: str):
+    """The ``--scheduler`` and ``--workers`` options of a command that runs one Dask task per
+    ``unit`` (``slidesim sweep``: point, ``slidesim ensemble``: member; :mod:`slidesim.cluster`)."""
+    scheduler = click.option(
+        "--scheduler", default=None, metavar="ADDRESS",
+        help="address of a running Dask scheduler (tcp://host:8786); default: a LocalCluster of "
+             f"one single-threaded process per CPU; 'synchronous': in this process, one {unit} "
+             "at a time")
+    workers = click.option(
+        "--workers", "n_workers", type=click.IntRange(min=1), default=None,
+        help=f"LocalCluster workers (default: the CPU count, at most one per {unit})")
+
+    def decorate(command):
+        return scheduler(workers(command))
+
+    return decorate

@@ -137,6 +137,8 @@ def sweep(order, colour_ptr, offsets, rows, backward, relax, partial):
     colours in reverse if ``backward``, on :class:`~slidesim.engine.contact_rows.Rows`;
     returns the sums of :func:`slidesim.engine.nlgs.sweep_range`, added in a fixed order."""
     n_colours = colour_ptr.shape[0] - 2
+    if colour_ptr[n_colours] == 0:  # no colour (the serial order): one plain sweep of the tail
+        return sweep_range(order, 0, colour_ptr[n_colours + 1], rows, backward, relax)
     tail = (0.0, 0.0, 0.0, 0.0)
     if backward:
         tail = sweep_range(order, colour_ptr[n_colours], colour_ptr[n_colours + 1], rows, True,
