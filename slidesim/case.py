@@ -477,7 +477,8 @@ class SolverSpec(_Strict):
         gt=0,
         lt=1,
         description="Convergence threshold ε of the chosen measure (dimensionless; thesis "
-        "5e-4 biaxial, 5e-3 simple shear; in m/s with convergence max_velocity_change).",
+        "5e-4 biaxial, 5e-3 simple shear; in m/s with convergence max_velocity_change or "
+        "rms_velocity_change).",
     )
     max_sweeps: Integer = Field(
         default=200, ge=1, description="Maximum Gauss–Seidel sweeps per step (count)."
@@ -491,12 +492,14 @@ class SolverSpec(_Strict):
         "creeps; a floor of sweeps removes that creep (docs/engine.md, \"Sweeps in "
         "quasi-static packings\").",
     )
-    convergence: Literal["mean_impulse_change", "sum_normal", "max_velocity_change"] = Field(
+    convergence: Literal["mean_impulse_change", "sum_normal", "max_velocity_change",
+                         "rms_velocity_change"] = Field(
         default="mean_impulse_change",
         description="mean_impulse_change: mean relative change of the impulses between "
         "sweeps; sum_normal: relative change of ΣN (2.45, thesis); max_velocity_change: the "
         "largest change of a contact's relative velocity in a sweep, with tolerance in m/s "
-        "(docs/engine.md, \"A measure in velocity units\").",
+        "(docs/engine.md, \"A measure in velocity units\"); rms_velocity_change: their "
+        "quadratic mean over the active contacts, in m/s.",
     )
     method: Literal["gauss_seidel", "coloured_gauss_seidel", "mprgp"] = Field(
         default="gauss_seidel",

@@ -94,12 +94,13 @@ def serial_groups(active):
 def _block(q, start, stop, order, rows, relax, partial, block0):
     """Solve block q of the colour order[start:stop]; its sums go to partial[block0 + q]."""
     first = start + q * BLOCK
-    change, size, sum_n, du_max = sweep_range(order, first, min(stop, first + BLOCK), rows,
-                                              False, relax)
+    change, size, sum_n, du_max, du_sq = sweep_range(order, first, min(stop, first + BLOCK),
+                                                     rows, False, relax)
     partial[block0 + q, 0] = change
     partial[block0 + q, 1] = size
     partial[block0 + q, 2] = sum_n
     partial[block0 + q, 3] = du_max
+    partial[block0 + q, 4] = du_sq
 
 
 @njit(cache=True, parallel=True)
@@ -139,7 +140,7 @@ def sweep(order, colour_ptr, offsets, rows, backward, relax, partial):
     n_colours = colour_ptr.shape[0] - 2
     if colour_ptr[n_colours] == 0:  # no colour (the serial order): one plain sweep of the tail
         return sweep_range(order, 0, colour_ptr[n_colours + 1], rows, backward, relax)
-    tail = (0.0, 0.0, 0.0, 0.0)
+    tail = (0.0, 0.0, 0.0, 0.0, 0.0)
     if backward:
         tail = sweep_range(order, colour_ptr[n_colours], colour_ptr[n_colours + 1], rows, True,
                            relax)
@@ -163,11 +164,12 @@ def sweep(order, colour_ptr, offsets, rows, backward, relax, partial):
     if not backward:
         tail = sweep_range(order, colour_ptr[n_colours], colour_ptr[n_colours + 1], rows, False,
                            relax)
-    change, size, sum_n, du_max = tail
+    change, size, sum_n, du_max, du_sq = tail
     for q in range(offsets[n_colours]):
         change += partial[q, 0]
         size += partial[q, 1]
         sum_n += partial[q, 2]
         if partial[q, 3] > du_max:
             du_max = partial[q, 3]
-    return change, size, sum_n, du_max
+        du_sq += partial[q, 4]
+    return change, size, sum_n, du_max, du_sq

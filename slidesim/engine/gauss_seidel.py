@@ -28,7 +28,7 @@ def sweep_groups(p, b, coloured):
     else:
         order, colour_ptr = coloured_gs.serial_groups(p.active)
     offsets = coloured_gs.block_offsets(colour_ptr)
-    partial = np.zeros((max(offsets[-1], 1), 4))
+    partial = np.zeros((max(offsets[-1], 1), 5))
     return order, colour_ptr, offsets, partial
 
 
@@ -44,9 +44,10 @@ def measured_sweep(groups, rows, params, sweeps, previous_sum_n):
     over ``groups`` = (order, colour_ptr, offsets, partial); returns (measure, ΣN to keep)."""
     order, colour_ptr, offsets, partial = groups
     backward = params.symmetric and (sweeps % 2 == 1)
-    change, size, sum_n, du_max = coloured_gs.sweep(order, colour_ptr, offsets, rows, backward,
-                                                    params.relaxation, partial)
-    return sweep_measure(params.measure, change, size, sum_n, du_max, previous_sum_n)
+    change, size, sum_n, du_max, du_sq = coloured_gs.sweep(order, colour_ptr, offsets, rows,
+                                                           backward, params.relaxation, partial)
+    return sweep_measure(params.measure, change, size, sum_n, du_max, du_sq, order.shape[0],
+                         previous_sum_n)
 
 
 @njit(cache=True)

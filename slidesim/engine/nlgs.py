@@ -33,8 +33,13 @@ SUM_NORMAL = 1
 MAX_VELOCITY_CHANGE = 2
 """Convergence measure: the largest change of a contact's relative velocity in one sweep (m/s),
 max over the contacts of |ΔN|/m_n, |ΔT|/m_t and ℓ|ΔS|/m_r; the tolerance is then in m/s."""
+RMS_VELOCITY_CHANGE = 3
+"""Convergence measure: the quadratic mean over the active contacts of the change of their
+relative velocity in one sweep (m/s), sqrt(Σ|Δu|²/n) with |Δu| as in MAX_VELOCITY_CHANGE (the
+quadratic norm of LMGC90's NLGS); a few contacts that flicker between sticking and sliding
+weigh as their share of the contacts, not as the whole."""
 MEASURES = {"mean_impulse_change": MEAN_IMPULSE_CHANGE, "sum_normal": SUM_NORMAL,
-            "max_velocity_change": MAX_VELOCITY_CHANGE}
+            "max_velocity_change": MAX_VELOCITY_CHANGE, "rms_velocity_change": RMS_VELOCITY_CHANGE}
 """Convergence measures by the name used in SolverSettings and case files."""
 
 
@@ -76,7 +81,7 @@ class SolverParams(NamedTuple):
     tolerance: float
     max_sweeps: int
     min_sweeps: int
-    measure: int  # MEAN_IMPULSE_CHANGE, SUM_NORMAL or MAX_VELOCITY_CHANGE
+    measure: int  # one of MEASURES' values
     symmetric: bool  # alternate forward and backward sweeps
     relaxation: float  # ω of the projected over-relaxation; 1: plain Gauss–Seidel
 
@@ -156,9 +161,9 @@ def prepare_local_problems(p, b, v_minus, omega_minus, line_v_minus, gap, bonded
 @njit(cache=True)
 def sweep_range(order, start, stop, rows, backward, relax):
     """Gauss–Seidel over the contacts order[start:stop] (reversed if ``backward``) of the
-    step's :class:`~slidesim.engine.contact_rows.Rows`; returns (Σ|Δr|, Σ|r|, ΣN, max |Δu|)
-    with r = (N, T, S/ℓ) and |Δu| the change of a contact's relative velocity its update made
-    (m/s). ``order`` lists active contacts only. A serial sweep is the whole list; the coloured
+    step's :class:`~slidesim.engine.contact_rows.Rows`; returns (Σ|Δr|, Σ|r|, ΣN, max |Δu|,
+    Σ|Δu|²) with r = (N, T, S/ℓ) and |Δu| the change of a contact's relative velocity its
+    update made (m/s). ``order`` lists active contacts only. A serial sweep is the whole list; the coloured
     sweeps call it on blocks of one colour (:mod:`slidesim.engine.coloured_gs`).
 
     The local solution is written out in full in a plain loop: this is the hot loop, and
@@ -184,6 +189,7 @@ def sweep_range(order, start, stop, rows, backward, relax):
     size = 0.0
     sum_n = 0.0
     du_max = 0.0
+    du_sq = 0.0
     for k in range(stop - start):
         c = order[stop - 1 - k] if backward else order[start + k]
         a = ij[c, 0]
@@ -271,9 +277,10 @@ def sweep_range(order, start, stop, rows, backward, relax):
         else:
             change += abs(d_n) + abs(d_t)
             size += abs(n_new) + abs(t_new)
+        du_sq += du * du
         if du > du_max:
             du_max = du
-    return change, size, sum_n, du_max
+    return change, size, sum_n, du_max, du_sq
 
 
 @njit(cache=True)
@@ -311,14 +318,17 @@ def warm_start(p, b):
 
 
 @njit(cache=True)
-def sweep_measure(measure_kind, change, size, sum_n, du_max, previous_sum_n):
-    """The convergence measure of a sweep from its sums; returns (measure, ΣN to keep)."""
+def sweep_measure(measure_kind, change, size, sum_n, du_max, du_sq, n_contacts, previous_sum_n):
+    """The convergence measure of a sweep from its sums over ``n_contacts`` active contacts;
+    returns (measure, ΣN to keep)."""
     if measure_kind == SUM_NORMAL:
         if sum_n != 0.0:
             return abs(sum_n - previous_sum_n) / abs(sum_n), sum_n
         return (0.0 if change == 0.0 else np.inf), sum_n
     if measure_kind == MAX_VELOCITY_CHANGE:
         return du_max, sum_n
+    if measure_kind == RMS_VELOCITY_CHANGE:
+        return np.sqrt(du_sq / max(n_contacts, 1)), sum_n
     if size > 0.0:
         return change / size, sum_n
     return (0.0 if change == 0.0 else np.inf), sum_n

@@ -101,3 +101,31 @@ def test_serial_and_coloured_orders_agree_on_a_small_problem():
     s2 = gauss_seidel.solve(p2, b2, PARAMS, True)
     assert s1[2] and s2[2]
     np.testing.assert_allclose(p1.impulse, p2.impulse, rtol=1e-10, atol=1e-14)
+
+
+def test_velocity_measures_of_a_sweep_are_its_largest_and_quadratic_mean_correction():
+    """One sweep from rest of two contacts: the first (disk–line) stops a disk falling at g Δt,
+    |Δu| = g Δt; the second (disk–disk, separating) does nothing. The largest correction is
+    g Δt, the quadratic mean g Δt / √2."""
+    p, b = _problems([DISK_LINE, DISK_DISK], [[0.0, 1.0], [1.0, 0.0]], mu_s=0.0)
+    b.v[0] = [0.0, -G * DT]
+    p.u_min[1] = -1.0  # the pair may approach at 1 m/s: its law is met with N = 0
+    order = np.arange(2)
+    sums = nlgs.sweep_range(order, 0, 2, contact_rows.pack(p, b, DISK_DISK), False, 1.0)
+    largest = nlgs.sweep_measure(nlgs.MAX_VELOCITY_CHANGE, *sums, 2, 0.0)[0]
+    mean = nlgs.sweep_measure(nlgs.RMS_VELOCITY_CHANGE, *sums, 2, 0.0)[0]
+    assert largest == pytest.approx(G * DT, rel=1e-12)
+    assert mean == pytest.approx(G * DT / np.sqrt(2.0), rel=1e-12)
+
+
+@pytest.mark.parametrize("measure", [nlgs.MAX_VELOCITY_CHANGE, nlgs.RMS_VELOCITY_CHANGE])
+def test_velocity_measures_stop_the_same_solve_at_the_same_solution(measure):
+    """Both velocity measures stop a stack (disk 1 resting on disk 0 on a floor) at its exact
+    solution: both at rest, the floor carrying both weights."""
+    p, b = _problems([DISK_LINE, DISK_DISK], [[0.0, 1.0], [0.0, -1.0]])
+    b.v[:] = [[0.0, -G * DT], [0.0, -G * DT]]
+    sweeps, measure_value, converged = gauss_seidel.solve(
+        p, b, nlgs.SolverParams(1e-12, 1000, 1, measure, False, 1.0), False)
+    assert converged and measure_value < 1e-12
+    np.testing.assert_allclose(b.v, 0.0, atol=1e-12)
+    assert p.impulse[0, 0] == pytest.approx(30.0 * G * DT, rel=1e-9)  # both disks' weight

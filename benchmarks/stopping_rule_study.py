@@ -1,0 +1,107 @@
+"""Stopping rules against a tight reference on the quick case's failure and avalanche:
+``python benchmarks/stopping_rule_study.py OUT [--start 40] [--only NAME,...]``.
+
+The case (cases/jiufengershan/quick.yaml) is run with its own settings to ``--start`` seconds
+of its water-table rise (just before it fails), with a checkpoint. Each variant below then
+resumes that same checkpoint with only the solver's stopping rule replaced (measure,
+tolerance, floor and cap of sweeps; Δt and the laws unchanged) and runs to the case's end
+(equilibrium of the deposit). So every variant starts from the same bits and differs only in
+how the rise near failure and the avalanche are solved. One JSON line per variant goes to
+OUT/study.jsonl: its settings, CPU time, steps, mean sweeps a step, steps at the cap, and the
+figures a user reads (critical water height, peak speeds, runout of the front and of the centre
+of mass), whose errors are then taken against the variant named ``reference``.
+
+Outside CI; each variant costs minutes (the reference most).
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import shutil
+import time
+from pathlib import Path
+
+from slidesim.case import load_case
+from slidesim.run import run_scene, scene_from_case
+
+CASE = Path(__file__).resolve().parents[1] / "cases" / "jiufengershan" / "quick.yaml"
+
+VARIANTS = {
+    # the case's own rule (mean measure, floor 80)
+    "case_mean5e-3_floor80": dict(measure="mean_impulse_change", tolerance=5e-3,
+                                  min_sweeps=80, max_sweeps=200),
+    "mean5e-3_floor160": dict(measure="mean_impulse_change", tolerance=5e-3,
+                              min_sweeps=160, max_sweeps=400),
+    "mean1e-3_floor2": dict(measure="mean_impulse_change", tolerance=1e-3,
+                            min_sweeps=2, max_sweeps=1000),
+    "max1e-4_floor2": dict(measure="max_velocity_change", tolerance=1e-4,
+                           min_sweeps=2, max_sweeps=1000),
+    "rms1e-4_floor2": dict(measure="rms_velocity_change", tolerance=1e-4,
+                           min_sweeps=2, max_sweeps=1000),
+    "rms3e-5_floor2": dict(measure="rms_velocity_change", tolerance=3e-5,
+                           min_sweeps=2, max_sweeps=1000),
+    "rms1e-5_floor2": dict(measure="rms_velocity_change", tolerance=1e-5,
+                           min_sweeps=2, max_sweeps=2000),
+    # the tight reference: 4x the case's floor of sweeps and a 20x tighter velocity measure
+    "reference": dict(measure="rms_velocity_change", tolerance=1e-6,
+                      min_sweeps=320, max_sweeps=2000),
+}
+
+FIGURES = ("critical_water_height_m", "max_velocity_mps", "max_mean_velocity_mps",
+           "runout_front_m", "runout_com_m")
+
+
+def base_checkpoint(out: Path, start: float) -> Path:
+    """The case run with its own settings to ``start`` s (reused if present)."""
+    base = out / "base"
+    if not (base / "checkpoint.npz").exists():
+        scene = scene_from_case(load_case(CASE), progress=False)
+        run_scene(scene, base, until=start, vtk=False, progress=False, figures=False,
+                  overwrite=True)
+    return base
+
+
+def run_variant(out: Path, base: Path, name: str, settings: dict) -> dict:
+    folder = out / name
+    if folder.exists():
+        shutil.rmtree(folder)
+    shutil.copytree(base, folder)
+    scene = scene_from_case(load_case(CASE), progress=False)
+    scene.sim.solver = dataclasses.replace(scene.sim.solver, **settings)
+    cpu = time.process_time()
+    wall = time.perf_counter()
+    result = run_scene(scene, folder, resume=True, vtk=False, progress=False, figures=False)
+    cpu = time.process_time() - cpu
+    wall = time.perf_counter() - wall
+    summary = json.loads((folder / "summary.json").read_text())
+    before = json.loads((base / "summary.json").read_text())
+    steps = summary["n_steps"] - before["n_steps"]
+    sweeps = summary["mean_sweeps"] * summary["n_steps"] - before["mean_sweeps"] * before["n_steps"]
+    row = {"variant": name, "settings": settings, "cpu_s": round(cpu, 1),
+           "wall_s": round(wall, 1), "status": result.status, "steps": steps,
+           "sweeps_per_step": round(sweeps / max(steps, 1), 1),
+           "nonconverged_steps": summary["nonconverged_steps"] - before["nonconverged_steps"]}
+    row.update({k: summary.get(k) for k in FIGURES})
+    return row
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("out", type=Path)
+    parser.add_argument("--start", type=float, default=40.0)
+    parser.add_argument("--only", default="")
+    args = parser.parse_args()
+    args.out.mkdir(parents=True, exist_ok=True)
+    base = base_checkpoint(args.out, args.start)
+    names = [n for n in args.only.split(",") if n] or list(VARIANTS)
+    for name in names:
+        row = run_variant(args.out, base, name, VARIANTS[name])
+        row["start_s"] = args.start
+        with open(args.out / "study.jsonl", "a") as f:
+            f.write(json.dumps(row) + "\n")
+        print(json.dumps(row), flush=True)
+
+
+if __name__ == "__main__":
+    main()
