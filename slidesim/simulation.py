@@ -350,6 +350,11 @@ class Simulation:
         """
         return scene_edits.create_bonds(self)
 
+    def bond_rupture_fractions(self) -> np.ndarray:
+        """(b,) how far each bond is from rupture: its separation in units of the rupture
+        ellipse, 0 as created at rest, 1 at rupture (fig. 2.17)."""
+        return phases.bond_rupture_fractions(self)
+
     def remove_disks(self, mask) -> int:
         """Remove the disks where ``mask`` is true (erosion); returns how many."""
         return scene_edits.remove_disks(self, np.asarray(mask, bool))

@@ -314,16 +314,28 @@ def _accumulate_line_forces(sim) -> None:
                                          np.bincount(seg, force[:, 1], ns)]) if ns else np.zeros((0, 2))
 
 
+def _bond_geometry(sim) -> tuple:
+    b = sim.bonds
+    periodic = sim.periodic_x is not None
+    period = (sim.periodic_x[1] - sim.periodic_x[0]) if periodic else 1.0
+    return (sim.disks.x, sim.disks.theta, sim.disks.r, sim.segments.a, sim.segments.b, b.i, b.j,
+            b.kind, b.anchor_i, b.anchor_j, b.length, b.eps_n, b.eps_t, periodic, period)
+
+
+def bond_rupture_fractions(sim) -> np.ndarray:
+    """(b,) each bond's separation in units of its rupture ellipse, sqrt((δ_n/ε_n ℓ)² +
+    (δ_t/ε_t ℓ)²): 0 as created at rest, 1 at rupture (fig. 2.17)."""
+    if sim.bonds.n == 0:
+        return np.zeros(0)
+    return np.sqrt(bond_kernels.squared_rupture_fraction(*_bond_geometry(sim)))
+
+
 def break_bonds(sim) -> int:
     """Irreversible rupture of the bonds whose material points left the ellipse (fig. 2.17)."""
     b = sim.bonds
     if b.n == 0:
         return 0
-    periodic = sim.periodic_x is not None
-    period = (sim.periodic_x[1] - sim.periodic_x[0]) if periodic else 1.0
-    broken = bond_kernels.broken_bonds(sim.disks.x, sim.disks.theta, sim.disks.r, sim.segments.a,
-                                       sim.segments.b, b.i, b.j, b.kind, b.anchor_i, b.anchor_j,
-                                       b.length, b.eps_n, b.eps_t, periodic, period)
+    broken = bond_kernels.broken_bonds(*_bond_geometry(sim))
     n_broken = int(broken.sum())
     if n_broken:
         b.keep(~broken)

@@ -51,11 +51,13 @@ def bond_anchors(x, theta_rot, r, seg_a, i, j, kind, normal, gap, shift):
 
 
 @njit(cache=True)
-def broken_bonds(x, theta_rot, r, seg_a, seg_b, i, j, kind, anchor_i, anchor_j, length,
-                 eps_n, eps_t, periodic, period):
-    """Boolean (b,) mask of the bonds whose material points have left the rupture ellipse."""
+def squared_rupture_fraction(x, theta_rot, r, seg_a, seg_b, i, j, kind, anchor_i, anchor_j,
+                             length, eps_n, eps_t, periodic, period):
+    """(b,) how far each bond's two material points have separated, in units of the rupture
+    ellipse (fig. 2.17), squared: (δ_n / ε_n ℓ)² + (δ_t / ε_t ℓ)²; 0 where they coincide, 1 on
+    the ellipse (the bond breaks beyond it), inf for two coincident centres."""
     nb = i.shape[0]
-    broken = np.zeros(nb, np.bool_)
+    fraction = np.zeros(nb)
     for k in range(nb):
         a = i[k]
         b = j[k]
@@ -82,7 +84,7 @@ def broken_bonds(x, theta_rot, r, seg_a, seg_b, i, j, kind, anchor_i, anchor_j, 
                                             seg_b[b, 0], seg_b[b, 1], periodic, period)
         dist = np.sqrt(dx * dx + dy * dy)
         if dist == 0.0:
-            broken[k] = True
+            fraction[k] = np.inf
             continue
         nx = dx / dist
         ny = dy / dist
@@ -92,5 +94,13 @@ def broken_bonds(x, theta_rot, r, seg_a, seg_b, i, j, kind, anchor_i, anchor_j, 
         dt_ = sx * ny - sy * nx
         en = eps_n[k] * length[k]
         et = eps_t[k] * length[k]
-        broken[k] = (dn / en) ** 2 + (dt_ / et) ** 2 > 1.0
-    return broken
+        fraction[k] = (dn / en) ** 2 + (dt_ / et) ** 2
+    return fraction
+
+
+@njit(cache=True)
+def broken_bonds(x, theta_rot, r, seg_a, seg_b, i, j, kind, anchor_i, anchor_j, length,
+                 eps_n, eps_t, periodic, period):
+    """Boolean (b,) mask of the bonds whose material points have left the rupture ellipse."""
+    return squared_rupture_fraction(x, theta_rot, r, seg_a, seg_b, i, j, kind, anchor_i,
+                                    anchor_j, length, eps_n, eps_t, periodic, period) > 1.0

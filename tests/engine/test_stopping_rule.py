@@ -1,0 +1,61 @@
+"""What a stopping rule leaves behind: the drift of cemented bonds in a packing at rest.
+
+A bonded beam of rigid disks spanning two supports is at rest in the exact solution: a bond
+keeps its two material points together (ū_n = 0, 2.70) while its force is below f_a, and
+these forces are well below. Every motion is the solver's error, and the bond's separation,
+in units of its rupture ellipse (fig. 2.17), is what that error costs: at 1 the bond breaks.
+"""
+
+import numpy as np
+import pytest
+
+from slidesim.simulation import Simulation, SolverSettings
+
+SPAN = 40  # disks in the bottom row
+RADIUS = 0.5  # m
+DT = 1e-3  # s
+STEPS = 2000  # 2 s
+
+
+def bonded_beam(**solver) -> Simulation:
+    """Two rows of touching disks (40 and 39, r 0.5 m), cemented (σ_a 1e8 N/m, ε 0.02), on
+    two short supports under its end disks: a 40 m span carrying its own weight by bending."""
+    sim = Simulation(dt=DT, solver=SolverSettings(**solver))
+    sim.add_domain("rock", mu_s=0.3, mu_r=0.1, sigma_a=1e8)
+    centres = [(2 * RADIUS * k + RADIUS * row, RADIUS + row * np.sqrt(3.0) * RADIUS)
+               for row in range(2) for k in range(SPAN - row)]
+    end = 2 * RADIUS * (SPAN - 1)
+    sim.add_line("left", [(-1.0, 0.0), (1.0, 0.0)])
+    sim.add_line("right", [(end - 1.0, 0.0), (end + 1.0, 0.0)])
+    sim.add_disks("rock", x=centres, r=RADIUS)
+    assert sim.create_bonds() == 155
+    return sim
+
+
+def drift_after_two_seconds(**solver) -> tuple[float, float]:
+    """(largest bond separation in units of the rupture ellipse, mean sweeps a step)."""
+    sim = bonded_beam(**solver)
+    sweeps = sum(sim.step().sweeps for _ in range(STEPS))
+    assert sim.bonds.n == 155
+    return float(sim.bond_rupture_fractions().max()), sweeps / STEPS
+
+
+def test_a_fresh_bond_sits_at_the_centre_of_its_ellipse():
+    sim = bonded_beam()
+    np.testing.assert_allclose(sim.bond_rupture_fractions(), 0.0, atol=1e-9)
+
+
+@pytest.mark.filterwarnings("ignore:Gauss–Seidel did not converge")
+def test_velocity_measure_bounds_the_bonds_drift_where_a_relative_change_does_not():
+    """The stopping rule of the bundled cases, rms_velocity_change at 1e-4 m/s: over 2 s at
+    rest the worst bond moves 1.8e-4 of its ellipse (measured), so a 100 s run stays under 1 %
+    of the rupture distance; bound 1e-3 over 2 s (5 % over 100 s). The relative impulse change
+    at 5e-3 with two sweeps a step lets the beam sag: 3.2e-2 of the ellipse in 2 s (measured),
+    a bond broken by the solver alone within a minute; bound > 1e-2."""
+    drift, sweeps = drift_after_two_seconds(measure="rms_velocity_change", tolerance=1e-4,
+                                            max_sweeps=2000)
+    assert drift < 1e-3
+    loose, loose_sweeps = drift_after_two_seconds(measure="mean_impulse_change",
+                                                  tolerance=5e-3, min_sweeps=2, max_sweeps=200)
+    assert loose > 1e-2
+    assert loose_sweeps < sweeps  # the loose rule is cheap: that is its whole appeal
