@@ -1,15 +1,16 @@
 """Stopping rules against a tight reference on the quick case's failure and avalanche:
-``python benchmarks/stopping_rule_study.py OUT [--start 40] [--only NAME,...]``.
+``python benchmarks/stopping_rule_study.py OUT [--start 40] [--end 70] [--only NAME,...]``.
 
 The case (cases/jiufengershan/quick.yaml) is run with its own settings to ``--start`` seconds
 of its water-table rise (just before it fails), with a checkpoint. Each variant below then
 resumes that same checkpoint with only the solver's stopping rule replaced (measure,
-tolerance, floor and cap of sweeps; Δt and the laws unchanged) and runs to the case's end
-(equilibrium of the deposit). So every variant starts from the same bits and differs only in
+tolerance, floor and cap of sweeps; Δt and the laws unchanged) and runs to ``--end`` seconds
+(the case fails at about 44 s and peaks at about 58 s; None: to the deposit's equilibrium,
+hours for the tight reference). So every variant starts from the same bits and differs only in
 how the rise near failure and the avalanche are solved. One JSON line per variant goes to
 OUT/study.jsonl: its settings, CPU time, steps, mean sweeps a step, steps at the cap, and the
-figures a user reads (critical water height, peak speeds, runout of the front and of the centre
-of mass), whose errors are then taken against the variant named ``reference``.
+figures a user reads (critical water height, peak speeds, travel of the front and of the centre
+of mass by the end time), whose errors are then taken against the variant named ``reference``.
 
 Outside CI; each variant costs minutes (the reference most).
 """
@@ -63,7 +64,7 @@ def base_checkpoint(out: Path, start: float) -> Path:
     return base
 
 
-def run_variant(out: Path, base: Path, name: str, settings: dict) -> dict:
+def run_variant(out: Path, base: Path, name: str, settings: dict, end: float | None) -> dict:
     folder = out / name
     if folder.exists():
         shutil.rmtree(folder)
@@ -72,7 +73,8 @@ def run_variant(out: Path, base: Path, name: str, settings: dict) -> dict:
     scene.sim.solver = dataclasses.replace(scene.sim.solver, **settings)
     cpu = time.process_time()
     wall = time.perf_counter()
-    result = run_scene(scene, folder, resume=True, vtk=False, progress=False, figures=False)
+    result = run_scene(scene, folder, resume=True, until=end, vtk=False, progress=False,
+                       figures=False)
     cpu = time.process_time() - cpu
     wall = time.perf_counter() - wall
     summary = json.loads((folder / "summary.json").read_text())
@@ -91,14 +93,15 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("out", type=Path)
     parser.add_argument("--start", type=float, default=40.0)
+    parser.add_argument("--end", type=float, default=70.0)
     parser.add_argument("--only", default="")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     base = base_checkpoint(args.out, args.start)
     names = [n for n in args.only.split(",") if n] or list(VARIANTS)
     for name in names:
-        row = run_variant(args.out, base, name, VARIANTS[name])
-        row["start_s"] = args.start
+        row = run_variant(args.out, base, name, VARIANTS[name], args.end)
+        row["start_s"], row["end_s"] = args.start, args.end
         with open(args.out / "study.jsonl", "a") as f:
             f.write(json.dumps(row) + "\n")
         print(json.dumps(row), flush=True)

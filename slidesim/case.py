@@ -480,6 +480,14 @@ class SolverSpec(_Strict):
         "5e-4 biaxial, 5e-3 simple shear; in m/s with convergence max_velocity_change or "
         "rms_velocity_change).",
     )
+    relative_tolerance: Number = Field(
+        default=0.0,
+        ge=0,
+        lt=1,
+        description="With convergence max_velocity_change or rms_velocity_change: stop below "
+        "max(tolerance, relative_tolerance × the largest disk speed at the step's start) "
+        "(dimensionless; 0: the tolerance alone).",
+    )
     max_sweeps: Integer = Field(
         default=200, ge=1, description="Maximum Gauss–Seidel sweeps per step (count)."
     )
@@ -1509,6 +1517,15 @@ def _check_solver_run(case: Case, problems: list[Problem]) -> None:
             f"{case.solver.convergence}",
             "set solver.convergence: max_velocity_change (tolerance in m/s) or use "
             "method gauss_seidel",
+        ))
+    if case.solver.relative_tolerance > 0 and case.solver.convergence not in (
+            "max_velocity_change", "rms_velocity_change"):
+        problems.append(Problem(
+            "solver.relative_tolerance",
+            f"a fraction of the disks' speed, but convergence {case.solver.convergence} is "
+            "not measured in m/s",
+            "set solver.convergence: rms_velocity_change (or max_velocity_change), or remove "
+            "relative_tolerance",
         ))
     if case.solver.method == "mprgp" and case.solver.acceleration != "none":
         problems.append(Problem(

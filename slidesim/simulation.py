@@ -26,6 +26,9 @@ import numpy as np
 
 from slidesim.engine.detect import Detector
 from slidesim.engine.nlgs import MEASURES
+
+VELOCITY_MEASURES = ("max_velocity_change", "rms_velocity_change")
+"""Measures in m/s, whose tolerance may be relative to the scene's speed."""
 from slidesim.errors import InputError
 from slidesim.interactions import Interaction, InteractionTable
 from slidesim.loads.base import DOWNWARD_GRAVITY, Gravity, Load
@@ -46,6 +49,8 @@ class SolverSettings:
 
     Attributes:
         tolerance: stop when the convergence measure falls below it.
+        relative_tolerance: with a measure in m/s, stop below max(tolerance, ρ V) instead, V
+            the largest disk speed at the start of the step (m/s); 0: tolerance alone.
         max_sweeps: at most this many sweeps per step; reaching it without convergence is
             counted (``Simulation.nonconverged_steps``) and warned about, or raised when
             ``on_nonconvergence == "raise"``.
@@ -53,7 +58,8 @@ class SolverSettings:
         measure: "mean_impulse_change" (Σ|Δr|/Σ|r| over a sweep, r = (N, T, S/ℓ); default) or
             "sum_normal" (the thesis' relative change of ΣN between sweeps, 2.45) or
             "max_velocity_change" (the largest change of a contact's relative velocity in a
-            sweep; ``tolerance`` is then in m/s).
+            sweep; ``tolerance`` is then in m/s) or "rms_velocity_change" (their quadratic
+            mean over the active contacts, m/s).
         symmetric: alternate forward and backward sweeps (still deterministic).
         relaxation: ω of projected successive over-relaxation, 0 < ω < 2; each local
             correction is scaled by ω before its projection (1: plain Gauss–Seidel).
@@ -72,6 +78,7 @@ class SolverSettings:
     """
 
     tolerance: float = 1e-4
+    relative_tolerance: float = 0.0
     max_sweeps: int = 1000
     min_sweeps: int = 2
     measure: str = "mean_impulse_change"
@@ -85,6 +92,13 @@ class SolverSettings:
         if not (0 < self.tolerance < math.inf):
             raise InputError(f"solver.tolerance = {self.tolerance}: must be a finite number > 0 "
                              "(e.g. 1e-4)")
+        if not (0.0 <= self.relative_tolerance < 1.0):
+            raise InputError(f"solver.relative_tolerance = {self.relative_tolerance}: must be "
+                             "in [0, 1) (a fraction of the largest disk speed, e.g. 1e-3)")
+        if self.relative_tolerance > 0.0 and self.measure not in VELOCITY_MEASURES:
+            raise InputError("solver.relative_tolerance applies to a measure in m/s: set "
+                             f"solver.measure to one of {list(VELOCITY_MEASURES)} or "
+                             "relative_tolerance to 0")
         if self.max_sweeps < 1 or self.min_sweeps < 1 or self.min_sweeps > self.max_sweeps:
             raise InputError("solver: need 1 ≤ min_sweeps ≤ max_sweeps")
         if self.measure not in MEASURES:

@@ -212,6 +212,17 @@ def free_velocity(sim):
     return v_free, omega_free, line_v_free, parts
 
 
+def step_tolerance(settings, v_minus) -> float:
+    """The step's tolerance: ``settings.tolerance``, or for a velocity measure with a
+    ``relative_tolerance`` ρ, max(tolerance, ρ V) with V the largest disk speed at the start of
+    the step (m/s): an absolute bound at rest (what bonds drift by), a relative one in a flow
+    (where a correction of 1e-4 m/s on 10 m/s changes nothing a user reads)."""
+    if settings.relative_tolerance == 0.0 or v_minus.shape[0] == 0:
+        return settings.tolerance
+    speed = float(np.sqrt((v_minus[:, 0] ** 2 + v_minus[:, 1] ** 2).max()))
+    return max(settings.tolerance, settings.relative_tolerance * speed)
+
+
 def solve_contacts(sim, v_free, omega_free, line_v_free, line_v_minus, restitution):
     """Nonlinear Gauss–Seidel on the contact impulses (``restitution``: (c, 3) from
     :func:`detect_contacts`); returns v⁺, ω⁺, line v⁺ and stats."""
@@ -231,12 +242,13 @@ def solve_contacts(sim, v_free, omega_free, line_v_free, line_v_minus, restituti
     nlgs.prepare_local_problems(problems, bodies, disks.v, disks.omega, line_v_minus, c.gap,
                                 bonded, restitution, sim.dt, sim.theta)
     settings = sim.solver
+    tolerance = step_tolerance(settings, disks.v)
     if settings.method == "mprgp":  # warm start inside: the free velocities stay free here
-        sweeps, residual, converged = mprgp.solve(problems, bodies, settings.tolerance,
+        sweeps, residual, converged = mprgp.solve(problems, bodies, tolerance,
                                                   settings.max_sweeps)
     else:
         nlgs.warm_start(problems, bodies)
-        params = nlgs.SolverParams(settings.tolerance, settings.max_sweeps, settings.min_sweeps,
+        params = nlgs.SolverParams(tolerance, settings.max_sweeps, settings.min_sweeps,
                                    nlgs.MEASURES[settings.measure], settings.symmetric,
                                    settings.relaxation)
         coloured = settings.method == "coloured_gauss_seidel"
@@ -246,7 +258,7 @@ def solve_contacts(sim, v_free, omega_free, line_v_free, line_v_minus, restituti
     if not converged and settings.on_nonconvergence == "raise":
         raise SolverNotConvergedError(
             f"the contact solver ({settings.method}) did not converge at t = {sim.t:.6g} s: "
-            f"residual {residual:.3g} after {sweeps} sweeps (tolerance {settings.tolerance}); raise solver.max_sweeps, "
+            f"residual {residual:.3g} after {sweeps} sweeps (tolerance {tolerance:.3g}); raise solver.max_sweeps, "
             "loosen solver.tolerance or reduce dt")
     return bodies.v, bodies.omega, bodies.line_v, sweeps, residual, converged
 

@@ -30,7 +30,8 @@ GRAVITY = DOWNWARD_GRAVITY
 def solver_settings(case) -> SolverSettings:
     """The Gauss–Seidel settings of ``case.solver``."""
     s = case.solver
-    return SolverSettings(tolerance=s.tolerance, max_sweeps=s.max_sweeps,
+    return SolverSettings(tolerance=s.tolerance, relative_tolerance=s.relative_tolerance,
+                          max_sweeps=s.max_sweeps,
                           min_sweeps=s.min_sweeps, measure=s.convergence, method=s.method,
                           acceleration=s.acceleration)
 

@@ -59,3 +59,25 @@ def test_velocity_measure_bounds_the_bonds_drift_where_a_relative_change_does_no
                                                   tolerance=5e-3, min_sweeps=2, max_sweeps=200)
     assert loose > 1e-2
     assert loose_sweeps < sweeps  # the loose rule is cheap: that is its whole appeal
+
+
+def test_a_relative_tolerance_scales_with_the_fastest_disk_and_never_undercuts_the_absolute():
+    from slidesim.step import step_tolerance
+
+    settings = SolverSettings(measure="rms_velocity_change", tolerance=1e-4,
+                              relative_tolerance=1e-3)
+    at_rest = np.zeros((3, 2))
+    flowing = np.array([[0.0, 0.0], [3.0, 4.0], [-1.0, 0.0]])  # fastest: 5 m/s
+    assert step_tolerance(settings, at_rest) == 1e-4
+    assert step_tolerance(settings, flowing) == pytest.approx(5e-3)
+    plain = SolverSettings(measure="rms_velocity_change", tolerance=1e-4)
+    assert step_tolerance(plain, flowing) == 1e-4
+
+
+def test_a_relative_tolerance_needs_a_measure_in_metres_per_second():
+    from slidesim.errors import InputError
+
+    with pytest.raises(InputError, match="relative_tolerance applies to a measure in m/s"):
+        SolverSettings(measure="mean_impulse_change", relative_tolerance=1e-3)
+    with pytest.raises(InputError, match="relative_tolerance"):
+        SolverSettings(measure="rms_velocity_change", relative_tolerance=1.5)
