@@ -42,6 +42,10 @@ VARIANTS = {
                            min_sweeps=2, max_sweeps=1000),
     "rms3e-5_floor2": dict(measure="rms_velocity_change", tolerance=3e-5,
                            min_sweeps=2, max_sweeps=1000),
+    "rms1e-4_rel1e-3": dict(measure="rms_velocity_change", tolerance=1e-4,
+                            relative_tolerance=1e-3, min_sweeps=2, max_sweeps=1000),
+    "rms1e-4_rel1e-2": dict(measure="rms_velocity_change", tolerance=1e-4,
+                            relative_tolerance=1e-2, min_sweeps=2, max_sweeps=1000),
     "rms1e-5_floor2": dict(measure="rms_velocity_change", tolerance=1e-5,
                            min_sweeps=2, max_sweeps=1000),
     # the tight reference: 4x the case's floor of sweeps, a 10x tighter velocity measure than
