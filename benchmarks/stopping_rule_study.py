@@ -93,13 +93,41 @@ def run_variant(out: Path, base: Path, name: str, settings: dict, end: float | N
     return row
 
 
+def table(rows: list[dict]) -> str:
+    """Markdown: each variant's cost and its figures' errors against ``reference``."""
+    ref = next(r for r in rows if r["variant"] == "reference")
+    head = ("| stopping rule | CPU (s) | sweeps/step | at the cap | h_c (m) | peak speed (m/s) | "
+            "peak mean speed (m/s) | front travel (m) | CoM travel (m) |")
+    lines = [head, "| --- |" + " ---: |" * 8]
+    for r in rows:
+        cells = [r["variant"], f"{r['cpu_s']:.0f}", f"{r['sweeps_per_step']:.1f}",
+                 str(r["nonconverged_steps"])]
+        for key in FIGURES:
+            value, exact = r[key], ref[key]
+            if value is None:
+                cells.append("—")
+            elif r is ref:
+                cells.append(f"{value:.4g}")
+            else:
+                cells.append(f"{value:.4g} ({100 * (value - exact) / exact:+.1f} %)")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("out", type=Path)
     parser.add_argument("--start", type=float, default=40.0)
     parser.add_argument("--end", type=float, default=70.0)
     parser.add_argument("--only", default="")
+    parser.add_argument("--table", nargs="*", type=Path, metavar="JSONL",
+                        help="print the markdown table of these study.jsonl files and stop")
     args = parser.parse_args()
+    if args.table is not None:
+        files = args.table or [args.out / "study.jsonl"]
+        rows = [json.loads(line) for f in files for line in f.read_text().splitlines() if line]
+        print(table(rows))
+        return
     args.out.mkdir(parents=True, exist_ok=True)
     base = base_checkpoint(args.out, args.start)
     names = [n for n in args.only.split(",") if n] or list(VARIANTS)
