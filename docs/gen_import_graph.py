@@ -26,7 +26,7 @@ LAYERS = {
     "analysis": "analysis/, limit_equilibrium",
     "scene": "scene/, packing",
     "io": "io/",
-    "case": "case, yaml_input, scene.prepare, calibration_table, strength_targets",
+    "case": "case/, yaml_input, scene.prepare, calibration_table, strength_targets",
     "labtests": "labtests/, calibration",
     "run": "run, run_summary, run_recorder, ensemble*",
     "checks": "verification*, bench*",
@@ -54,7 +54,7 @@ def layer_of(module: str) -> str:
     head = name.partition(".")[0]
     if not head:
         return "core"  # the package itself
-    if head in ("engine", "loads", "scene", "labtests", "analysis", "io"):
+    if head in ("engine", "loads", "scene", "labtests", "analysis", "io", "case"):
         return head
     if head.startswith("cli"):
         return "cli"

@@ -1,0 +1,78 @@
+"""The cache key of a scene: sha256 of the canonical JSON of what builds it."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+from typing import Any
+
+from slidesim import __version__
+from slidesim.case.model import Case
+
+CACHE_FORMAT = 1
+"""Bumped when the content hashed by :func:`case_cache_key` changes meaning."""
+
+
+CACHE_PARTS = ("deposited", "relaxed")
+"""The cached states of a scene: the deposited packing, and the packing relaxed under gravity."""
+
+
+def _section_fingerprint(case: Case) -> dict[str, Any]:
+    """The section's geometry as loaded (names, materials, roles, coordinates), not its path."""
+    cs = case.cross_section
+    if cs is not None and hasattr(cs, "domains") and hasattr(cs, "lines"):
+        import shapely
+
+        return {
+            "domains": [
+                {"name": d.name, "material": d.material,
+                 "rings": [shapely.get_coordinates(r).tolist()
+                           for r in (d.polygon.exterior, *d.polygon.interiors)]}
+                for d in cs.domains
+            ],
+            "lines": [{"name": ln.name, "role": ln.role,
+                       "points": [[float(x), float(y)] for x, y in ln.points]} for ln in cs.lines],
+        }
+    sec = case.section
+    if sec.file is not None:
+        data = case.path_of(sec.file).read_bytes()
+        return {"file_sha256": hashlib.sha256(data).hexdigest(), "suffix": Path(sec.file).suffix}
+    return sec.model_dump(mode="json", exclude_none=True)
+
+
+def case_cache_key(case: Case, part: str = "relaxed") -> str:
+    """sha256 of the canonical JSON of what builds a scene state (``part`` in CACHE_PARTS).
+
+    ``deposited``: section geometry (file content, not its path), materials, deposition settings
+    and seed. ``relaxed`` adds the relaxation criterion, the solver and the lines' and pairs'
+    contact parameters (the relaxation runs in the box of lines). Run duration, triggers, output
+    and stop criteria do not enter.
+    """
+    if part not in CACHE_PARTS:
+        raise ValueError(f"unknown cache part {part!r}; expected one of {CACHE_PARTS}")
+    resolved = case.resolved()
+    content: dict[str, Any] = {
+        "format": CACHE_FORMAT,
+        "version": __version__,
+        "part": part,
+        "section": _section_fingerprint(case),
+        "materials": resolved["materials"],
+        "deposition": resolved["run"]["preparation"]["deposition"],
+    }
+    if part == "relaxed":
+        relaxation = dict(resolved["run"]["preparation"]["relaxation"])
+        relaxation.pop("allow_unrelaxed")  # what the run does with the scene, not how it is made
+        content["relaxation"] = relaxation
+        solver = dict(resolved["solver"])
+        solver.pop("adaptive")  # the run's steps: the preparation always steps dt_s
+        content["solver"] = solver
+        content["lines"] = resolved["lines"]
+        content["interactions"] = resolved["interactions"]
+    return canonical_sha256(content)
+
+
+def canonical_sha256(content: Any) -> str:
+    """sha256 (hex) of the canonical JSON of ``content``: keys sorted, no spaces, ASCII."""
+    canonical = json.dumps(content, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
+    return hashlib.sha256(canonical.encode("ascii")).hexdigest()

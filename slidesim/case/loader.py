@@ -1,0 +1,93 @@
+"""Loading a case: read and parse the file, validate the models, then :func:`_cross_check`
+(what needs the whole case). Every problem is raised at once as a :class:`CaseError`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError
+
+from slidesim.case.check_fields import _check_materials, _check_names, _check_solver_run
+from slidesim.case.check_section import _check_section
+from slidesim.case.check_triggers import _check_triggers
+from slidesim.case.model import Case
+from slidesim.case.problems import CaseError, Problem, _problem_from_pydantic
+from slidesim.yaml_input import YamlInputError, load_yaml
+
+
+def load_case(path: str | Path) -> Case:
+    """Read, parse (:func:`slidesim.yaml_input.load_yaml`: safe, duplicate keys refused) and
+    validate a case file; raise :class:`CaseError`."""
+    path = Path(path).expanduser()
+    if path.is_dir():
+        raise CaseError([Problem("CASE", f"{path} is a folder", "give the case file (.yaml) "
+                                 "inside it")], path)
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise CaseError(
+            [Problem("CASE", f"cannot read {path}: {exc.strerror or exc}", "give an existing case file")],
+            path,
+        ) from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise CaseError([Problem("(file)", f"not UTF-8 text (byte {exc.start} is "
+                                 f"0x{raw[exc.start]:02x})",
+                                 "save the case file as UTF-8 (a text editor's encoding menu)")],
+                        path) from None
+    try:
+        data = load_yaml(text)
+    except YamlInputError as exc:
+        where = f" at line {exc.line}, column {exc.column}" if exc.line is not None else ""
+        raise CaseError(
+            [Problem("(file)", f"YAML syntax error{where}: {exc.reason}",
+                     "correct the YAML (indentation, colons, brackets; each key once)")],
+            path,
+        ) from None
+    return parse_case(data, base_dir=path.resolve().parent, source_text=text, source_path=path)
+
+
+def parse_case(
+    data: Any,
+    base_dir: str | Path = ".",
+    source_text: str = "",
+    source_path: str | Path | None = None,
+) -> Case:
+    """Validate already-parsed case data (a dict); raise :class:`CaseError`."""
+    if not isinstance(data, dict):
+        raise CaseError(
+            [Problem("(top level)", f"expected a mapping of sections, got {type(data).__name__}",
+                     "start the file with keys such as section:, materials:, run:")],
+            source_path,
+        )
+    try:
+        case = Case.model_validate(data)
+    except ValidationError as exc:
+        problems = [_problem_from_pydantic(e) for e in exc.errors()]
+        raise CaseError(problems, source_path) from None
+    case._source_text = source_text
+    case._source_path = Path(source_path).resolve() if source_path is not None else None
+    case._base_dir = Path(base_dir).resolve()
+    problems = _cross_check(case)
+    if problems:
+        raise CaseError(problems, source_path)
+    return case
+
+def _cross_check(case: Case) -> list[Problem]:
+    problems: list[Problem] = []
+    _check_materials(case, problems)
+    _check_solver_run(case, problems)
+    _check_section(case, problems)
+    if case._line_roles or case._domain_materials:  # names known (else the section failed)
+        _check_names(case, problems)
+        _check_triggers(case, problems)
+    if not problems and case._cross_section is not None:
+        from slidesim.scene.size_estimate import estimate, size_problem
+
+        case._size = estimate(case)
+        too_big = size_problem(case, case._size)
+        if too_big:
+            problems.append(Problem(*too_big))
+    return problems
