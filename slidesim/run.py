@@ -465,25 +465,9 @@ def _write_outputs(scene: RunScene, recorder: Recorder, out: Path, status: str, 
 # ------------------------------------------------------------------------------------ cases
 def trigger_end_time(case) -> float:
     """Time (s since the relaxed state) when every trigger of ``case`` has finished."""
-    end = 0.0
-    tr = case.triggers
-    wt = tr.water_table
-    if wt is not None:
-        if wt.schedule:
-            end = max(end, wt.start_s + wt.schedule[-1][0])
-        else:
-            end = max(end, wt.start_s + wt.final_height_m / wt.rise_rate_m_s)
-    if tr.seismic is not None:
-        from slidesim.loads.seismic import read_accelerogram
+    from slidesim.loads import triggers
 
-        rows = read_accelerogram(case.path_of(tr.seismic.accelerogram))  # check's parser
-        end = max(end, tr.seismic.start_s + float(rows[-1, 0]))
-    if tr.erosion is not None:
-        er = tr.erosion
-        pts = np.asarray(case.cross_section.line(er.line).points, float)
-        length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
-        end = max(end, max(0.0, length - er.start_m) / er.speed_m_s)
-    return end
+    return triggers.end_time(case)
 
 
 def settings_from_case(case, checkpoint_every: int | None = None) -> RunSettings:
@@ -500,33 +484,21 @@ def settings_from_case(case, checkpoint_every: int | None = None) -> RunSettings
 
 
 def install_triggers(case, sim) -> dict:
-    """Add the case's triggers and line strengths to ``sim``; their time origin is ``sim.t``.
+    """Add the case's line strengths and triggers to ``sim``; their time origin is ``sim.t``.
 
-    Returns {"water": WaterTable or None, "strengths": [LineStrength], "erosion": ErosionWindow
-    or None}: the erosion window is a hook the run loop calls before each step.
+    The triggers are those of the registry :data:`slidesim.loads.triggers.TRIGGERS` that the
+    case uses, in its order. Returns {"water": the water-table load or None, "strengths":
+    [LineStrength], "hooks": [callables the run loop calls before each step (the erosion
+    window)], "triggers": {name: installed object}}.
     """
+    from slidesim.loads import triggers
     from slidesim.loads.line_strength import LineStrength
 
     start = sim.t
-    out: dict[str, Any] = {"water": None, "strengths": [], "erosion": None}
-    for strength in LineStrength.from_case(case, start_time=start):
-        out["strengths"].append(strength.attach(sim))
-    tr = case.triggers
-    if tr.water_table is not None:
-        from slidesim.loads.water_table import WaterTable
-
-        out["water"] = WaterTable.from_case(case, start_time=start)
-        sim.add_load(out["water"])
-    if tr.seismic is not None:
-        from slidesim.loads.seismic import SeismicLoad
-
-        sim.add_load(SeismicLoad.from_case(case, start_time=start))
-    if tr.erosion is not None:
-        from slidesim.loads.erosion import ErosionWindow, case_thickness
-
-        out["erosion"] = ErosionWindow.from_case(case, thickness=case_thickness(case),
-                                                 start_time=start)
-    return out
+    strengths = [strength.attach(sim) for strength in LineStrength.from_case(case, start_time=start)]
+    installed = triggers.install(case, sim, start)
+    return {"water": installed.water, "strengths": strengths, "hooks": installed.hooks,
+            "triggers": installed.objects}
 
 
 def _weakened_function(sim):
@@ -617,7 +589,7 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
     scene = RunScene(
         sim=sim, settings=settings_from_case(case, checkpoint_every), lines=lines,
         domain_names=list(case.domain_materials), water=water, pore_pressure=pore_pressure,
-        weakened=_weakened_function(sim), hooks=[h for h in [triggers["erosion"]] if h is not None],
+        weakened=_weakened_function(sim), hooks=list(triggers["hooks"]),
         case_text=case.source_text,
         case_path=str(case.source_path or ""), le_critical_height_m=le, le_inputs=le_inputs,
         line_friction={n: d["mu_s"] for n, d in resolved_lines.items()},
@@ -634,19 +606,16 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
 
 def time_step_control(case):
     """The run's :class:`~slidesim.time_step.AdaptiveTimeStep` from ``solver.adaptive`` (None:
-    fixed Δt); its longest step is capped by the accelerogram's sampling interval."""
+    fixed Δt); its longest step is capped by the triggers' (the accelerogram's sampling
+    interval)."""
     spec = case.solver.adaptive
     if spec is None:
         return None
     from slidesim.time_step import AdaptiveTimeStep
 
-    dt_max = spec.dt_max_s
-    if case.triggers.seismic is not None:
-        from slidesim.loads.seismic import read_accelerogram
+    from slidesim.loads import triggers
 
-        record_t = read_accelerogram(case.path_of(case.triggers.seismic.accelerogram))[:, 0]
-        if len(record_t) > 1:
-            dt_max = max(case.solver.dt_s, min(dt_max, float(np.min(np.diff(record_t)))))
+    dt_max = triggers.longest_step(case, case.solver.dt_s, spec.dt_max_s)
     return AdaptiveTimeStep(case.solver.dt_s, dt_max, spec.displacement_fraction)
 
 

@@ -7,7 +7,8 @@ buoyancy, seismic base acceleration and the like are new loads.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Protocol
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Callable, Protocol
 
 import numpy as np
 
@@ -63,3 +64,51 @@ class DiskForces:
             self.force = self.force[keep]
         if self.torque.ndim == 1:
             self.torque = self.torque[keep]
+
+
+# -------------------------------------------------------------------------------------- triggers
+@dataclass
+class InstalledTriggers:
+    """What installing a case's triggers gives the run (:func:`slidesim.loads.triggers.install`).
+
+    ``water``: the load whose level and submerged mask the outputs record (a
+    :class:`~slidesim.loads.water_table.WaterTable`), or None; ``hooks``: callables ``hook(sim)``
+    the run loop calls before each step (e.g. the erosion window); ``objects``: trigger name →
+    what its :meth:`Trigger.install` returned, in registry order.
+    """
+
+    water: Any = None
+    hooks: list[Callable] = field(default_factory=list)
+    objects: dict[str, Any] = field(default_factory=dict)
+
+
+class Trigger:
+    """One kind of trigger: what starts the landslide after the relaxed state.
+
+    A trigger owns everything the run needs of it: its spec in a case (:meth:`spec`, by default
+    ``case.triggers.<name>``), its installation on the simulation (:meth:`install`: add a load,
+    a hook, ...), the time it has finished (:meth:`end_time`: the stop criterion waits for it)
+    and the longest time step it allows an adaptive run (:meth:`longest_step`). The run iterates
+    :data:`slidesim.loads.triggers.TRIGGERS`; a new trigger is its spec in the case schema
+    (:mod:`slidesim.case.triggers`), one module in ``loads/`` and one line in the registry.
+    """
+
+    name: str = ""
+    """Key of the trigger's spec under ``triggers:`` in a case file, and in the registry."""
+
+    def spec(self, case) -> Any:
+        """The trigger's spec in ``case``; None when the case does not use it."""
+        return getattr(case.triggers, self.name, None)
+
+    def install(self, case, spec, sim, start_time: float, installed: InstalledTriggers) -> Any:
+        """Add the trigger to ``sim`` (time origin ``start_time``, s) and fill what it provides
+        in ``installed`` (``water``, ``hooks``); returns the installed object."""
+        raise NotImplementedError
+
+    def end_time(self, case, spec) -> float:
+        """Time (s since the relaxed state) when the trigger has finished."""
+        raise NotImplementedError
+
+    def longest_step(self, case, spec) -> float | None:
+        """The longest time step (s) the trigger allows an adaptive run; None: no bound."""
+        return None

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from slidesim.errors import InputError
+from slidesim.loads.base import Trigger
 
 
 def line_coordinates(points: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -118,3 +119,21 @@ class ErosionWindow:
             self.removed_total += n
             self.history.append((float(t), n))
         return n
+
+
+class ErosionTrigger(Trigger):
+    """``triggers.erosion``: an :class:`ErosionWindow`, a hook the run calls before each step
+    (band: :func:`case_thickness`); finished when the window has passed the line's end."""
+
+    name = "erosion"
+
+    def install(self, case, spec, sim, start_time, installed):
+        window = ErosionWindow.from_case(case, thickness=case_thickness(case),
+                                         start_time=start_time)
+        installed.hooks.append(window)
+        return window
+
+    def end_time(self, case, spec):
+        pts = np.asarray(case.cross_section.line(spec.line).points, float)
+        length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
+        return max(0.0, length - spec.start_m) / spec.speed_m_s

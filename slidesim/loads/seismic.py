@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from slidesim.errors import InputError
+from slidesim.loads.base import Trigger
 
 _SPLIT = re.compile(r"[,;\s]+")
 
@@ -106,3 +107,23 @@ class SeismicLoad:
         a = self.acceleration(t)
         if a[0] or a[1]:
             force -= sim.disks.mass[:, None] * a[None, :]
+
+
+class SeismicTrigger(Trigger):
+    """``triggers.seismic``: a :class:`SeismicLoad`; finished at the record's last time. An
+    adaptive run steps no longer than the record's shortest sampling interval."""
+
+    name = "seismic"
+
+    def install(self, case, spec, sim, start_time, installed):
+        load = SeismicLoad.from_case(case, start_time=start_time)
+        sim.add_load(load)
+        return load
+
+    def end_time(self, case, spec):
+        rows = read_accelerogram(case.path_of(spec.accelerogram))  # check's parser
+        return spec.start_s + float(rows[-1, 0])
+
+    def longest_step(self, case, spec):
+        record_t = read_accelerogram(case.path_of(spec.accelerogram))[:, 0]
+        return float(np.min(np.diff(record_t))) if len(record_t) > 1 else None

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from slidesim.errors import InputError
+from slidesim.loads.base import Trigger
 
 GAMMA_W = 9810.0
 """Unit weight of water γ_w, N/m³ (thesis 5.3.4)."""
@@ -449,3 +450,21 @@ def line_forces(sim, water: WaterTable | None, name: str) -> dict[str, float]:
     buoy = float(total_force(sim, water) @ mean_normal)
     return {"normal_effective": res.normal, "pore_pressure": float(u),
             "tangential": res.tangential, "buoyancy_normal": buoy}
+
+
+class WaterTableTrigger(Trigger):
+    """``triggers.water_table``: a :class:`WaterTable` load, whose level and submerged mask the
+    run's outputs record; finished when the rise stops."""
+
+    name = "water_table"
+
+    def install(self, case, spec, sim, start_time, installed):
+        water = WaterTable.from_case(case, start_time=start_time)
+        installed.water = water
+        sim.add_load(water)
+        return water
+
+    def end_time(self, case, spec):
+        if spec.schedule:
+            return spec.start_s + spec.schedule[-1][0]
+        return spec.start_s + spec.final_height_m / spec.rise_rate_m_s

@@ -1,0 +1,59 @@
+"""The registry of triggers, which the run iterates (it knows no trigger by name).
+
+Each entry is a :class:`~slidesim.loads.base.Trigger` under its name, the key of its spec under
+``triggers:`` in a case file. The order is the order of installation (the loads' forces are
+summed in it). A new trigger: its spec in :mod:`slidesim.case.triggers`, its module in
+``loads/`` with its :class:`~slidesim.loads.base.Trigger`, and one line below.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from slidesim.loads.base import InstalledTriggers, Trigger
+from slidesim.loads.erosion import ErosionTrigger
+from slidesim.loads.seismic import SeismicTrigger
+from slidesim.loads.water_table import WaterTableTrigger
+
+TRIGGERS: dict[str, Trigger] = {trigger.name: trigger for trigger in (
+    WaterTableTrigger(),
+    SeismicTrigger(),
+    ErosionTrigger(),
+)}
+"""Trigger name → trigger, in the order of installation."""
+
+
+def active(case) -> list[tuple[Trigger, Any]]:
+    """(trigger, its spec) for every registered trigger that ``case`` uses, in registry order."""
+    found = []
+    for trigger in TRIGGERS.values():
+        spec = trigger.spec(case)
+        if spec is not None:
+            found.append((trigger, spec))
+    return found
+
+
+def install(case, sim, start_time: float) -> InstalledTriggers:
+    """Install every trigger ``case`` uses on ``sim``, time origin ``start_time`` (s)."""
+    installed = InstalledTriggers()
+    for trigger, spec in active(case):
+        installed.objects[trigger.name] = trigger.install(case, spec, sim, start_time, installed)
+    return installed
+
+
+def end_time(case) -> float:
+    """Time (s since the relaxed state) when every trigger of ``case`` has finished (0: none)."""
+    end = 0.0
+    for trigger, spec in active(case):
+        end = max(end, trigger.end_time(case, spec))
+    return end
+
+
+def longest_step(case, dt_min: float, dt_max: float) -> float:
+    """``dt_max`` (s) capped by each trigger's :meth:`~slidesim.loads.base.Trigger.longest_step`,
+    never below ``dt_min``."""
+    for trigger, spec in active(case):
+        bound = trigger.longest_step(case, spec)
+        if bound is not None:
+            dt_max = max(dt_min, min(dt_max, bound))
+    return dt_max

@@ -1,0 +1,95 @@
+"""The trigger registry: the run installs, times and steps every registered trigger through one
+loop, so a trigger registered here (and nowhere in the run's code) takes part in a whole run."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from slidesim.case import load_case
+from slidesim.loads import triggers
+from slidesim.loads.base import Trigger
+
+TINY_CASE = Path(__file__).resolve().parents[1] / "io" / "data" / "tiny_case.yaml"
+
+
+def test_the_registry_holds_the_case_triggers_in_installation_order():
+    from slidesim.case import TriggersSpec
+
+    assert list(triggers.TRIGGERS) == ["water_table", "seismic", "erosion"]
+    assert all(name == trigger.name for name, trigger in triggers.TRIGGERS.items())
+    assert set(triggers.TRIGGERS) == set(TriggersSpec.model_fields)  # one spec, one trigger
+
+
+def test_end_time_and_longest_step_come_from_the_active_triggers():
+    case = load_case(TINY_CASE)
+    assert [t.name for t, _ in triggers.active(case)] == ["water_table"]
+    assert triggers.end_time(case) == pytest.approx(2.0 / 4.0)  # final height / rise rate
+    assert triggers.longest_step(case, 1e-3, 2e-2) == 2e-2      # the water table sets no bound
+
+
+class Push:
+    """A load: a constant force on every disk; counts its calls."""
+
+    def __init__(self, force):
+        self.force = np.asarray(force, float)
+        self.calls = 0
+
+    def apply(self, sim, t, force, torque):
+        self.calls += 1
+        force += self.force[None, :]
+
+
+class DummyTrigger(Trigger):
+    """A test-only trigger: active in every case (the schema has no key for it), a load and a
+    hook, finished at 0.8 s, and a bound on adaptive steps."""
+
+    name = "dummy"
+
+    def __init__(self):
+        self.hook_calls = 0
+        self.loads: list[Push] = []
+
+    def spec(self, case):
+        return SimpleNamespace(force_n=(1.0, 0.0), end_s=0.8)
+
+    def install(self, case, spec, sim, start_time, installed):
+        load = Push(spec.force_n)
+        sim.add_load(load)
+        self.loads.append(load)
+
+        def hook(sim):
+            self.hook_calls += 1
+
+        installed.hooks.append(hook)
+        return load
+
+    def end_time(self, case, spec):
+        return spec.end_s
+
+    def longest_step(self, case, spec):
+        return 7e-3
+
+
+def test_a_registered_trigger_is_installed_and_run_by_the_same_loop(tmp_path, monkeypatch):
+    pytest.importorskip("slidesim.scene.prepare")
+    from slidesim.run import run_case, settings_from_case, time_step_control
+
+    dummy = DummyTrigger()
+    monkeypatch.setitem(triggers.TRIGGERS, dummy.name, dummy)
+    case = load_case(TINY_CASE)
+    assert [t.name for t, _ in triggers.active(case)] == ["water_table", "dummy"]
+    assert settings_from_case(case).trigger_end_s == pytest.approx(0.8)  # later than the water's
+    case.solver.adaptive = SimpleNamespace(dt_max_s=2e-2, displacement_fraction=0.05)
+    assert time_step_control(case).dt_max == pytest.approx(7e-3)
+    case.solver.adaptive = None
+
+    result = run_case(case, tmp_path / "out", until=0.1, vtk=False, progress=False,
+                      figures=False, cache_dir=tmp_path / "cache")
+    assert result.status == "until"
+    n_steps = result.summary["n_steps"]
+    assert n_steps > 0 and dummy.hook_calls == n_steps  # the hook before every step
+    assert len(dummy.loads) == 1 and dummy.loads[0].calls >= n_steps  # the load in every step
