@@ -28,7 +28,7 @@ LAYERS = {
     "io": "io/",
     "case": "case/, yaml_input, scene.prepare, calibration_table, strength_targets",
     "labtests": "labtests/, calibration",
-    "run": "run, run_summary, run_recorder, ensemble*",
+    "run": "run/, run_summary, run_recorder, ensemble*",
     "checks": "verification*, bench*",
     "cli": "cli*",
 }

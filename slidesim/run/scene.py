@@ -1,0 +1,82 @@
+"""What a run runs and what it gives: :class:`RunSettings` (when to write, when to stop),
+:class:`RunScene` (the prepared simulation and what the outputs need) and :class:`RunResult`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from slidesim.errors import InputError
+
+
+@dataclass
+class RunSettings:
+    """When to write and when to stop (from the case's ``run`` section)."""
+
+    duration_s: float | None = None
+    stop_kinetic_energy_j: float | None = None
+    stop_max_velocity_m_s: float | None = None
+    output_interval_s: float = 1.0
+    trigger_end_s: float = 0.0
+    checkpoint_every: int = 2000
+
+    def __post_init__(self):
+        if self.duration_s is None and self.stop_kinetic_energy_j is None \
+                and self.stop_max_velocity_m_s is None:
+            raise InputError("run: no end (give run.duration_s and/or run.stop)")
+
+
+@dataclass
+class RunScene:
+    """A prepared simulation and what the outputs need to describe it.
+
+    sim: the relaxed, bonded Simulation with its loads (the triggers) installed and its reference
+    marked; water: the water-table load or None (needs ``level(t)``, ``active(sim)``);
+    pore_pressure: ``(sim, name) → U`` N, the pore-pressure resultant on a line, or None (0);
+    the effective normal and tangential resultants are the contact resultants
+    (``sim.line_resultant``); weakened: ``sim → (n,) bool`` or
+    None; lines: name → (role, (k, 2) points); domain_names: names of the disk groups in order.
+    """
+
+    sim: Any
+    settings: RunSettings
+    lines: dict[str, tuple[str, np.ndarray]]
+    domain_names: list[str]
+    water: Any = None
+    pore_pressure: Callable | None = None
+    weakened: Callable | None = None
+    case_text: str = ""
+    case_path: str = ""
+    le_critical_height_m: float | None = None
+    le_inputs: tuple | None = None    # (SlabGeometry, Strengths, DEM solid fraction)
+    hooks: list = field(default_factory=list)
+    line_friction: dict[str, float] = field(default_factory=dict)
+    preparation: dict[str, Any] = field(default_factory=dict)
+    rebuild_id: str = ""
+    case_identity: str = ""
+
+    def identity(self) -> dict[str, str]:
+        """What a checkpoint of this scene must match to be resumed: the prepared scene
+        (``rebuild_id``) and the case's content (:func:`case_identity`)."""
+        return {"scene": self.rebuild_id, "case": self.case_identity}
+
+    def water_level(self) -> float:
+        """Height of the water table now, m (0 without one)."""
+        if self.water is None:
+            return 0.0
+        return float(max(0.0, self.water.level(self.sim.t)))
+
+
+@dataclass
+class RunResult:
+    """What a run produced: paths, the summary dict and how it ended."""
+
+    out_dir: Path
+    result_path: Path
+    summary: dict
+    status: str
+    figures: list[Path] = field(default_factory=list)
+    vtk_path: Path | None = None
