@@ -14,7 +14,6 @@ DT_SAFETY = 0.05
 """Δt criterion: dt ≤ DT_SAFETY·sqrt(r_min/g), i.e. g·dt² ≤ 0.0025·r_min over one step."""
 
 
-
 class AdaptiveStepSpec(_Strict):
     """Adaptive Δt of the run (docs/engine.md, "Adaptive time steps"): solver.dt_s is the
     shortest step; steps lengthen up to dt_max_s while no disk would move more than

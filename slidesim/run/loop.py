@@ -59,7 +59,6 @@ def run_scene(scene: RunScene, out_dir: str | Path, resume: bool = False,
                             extra_summary or {})
 
 
-
 def _run_claimed(scene: RunScene, out: Path, saved: dict | None, until: float | None,
                  vtk: bool, progress: bool, figures: bool, extra_summary: dict) -> RunResult:
     from slidesim.interrupts import deferred_interrupt
@@ -156,7 +155,6 @@ def _log_settings(scene: RunScene, resumed: bool) -> None:
               "at %g s", "resumed from the checkpoint" if resumed else "from the relaxed state",
               settings.duration_s, settings.output_interval_s, settings.checkpoint_every,
               settings.trigger_end_s)
-
 
 
 def _end_reason(scene: RunScene, t_rel: float, until: float | None, steps_done: int) -> str | None:

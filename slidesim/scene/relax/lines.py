@@ -25,7 +25,6 @@ def line_mobilisation(sim) -> dict[str, float]:
     return out
 
 
-
 def _domains(table) -> list[str]:
     return [n for n, k in zip(table.names, table.kinds) if k == "domain"]
 

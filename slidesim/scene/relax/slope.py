@@ -72,7 +72,6 @@ def relax_slope(sim, criterion: RelaxationCriterion, settle_line_mu_s: float = S
             sim.dt = run_dt
 
 
-
 def _relax_slope(sim, criterion, settle_line_mu_s, equilibrate, progress, raise_if_not_reached):
     from slidesim.interactions import Interaction
 
