@@ -23,6 +23,9 @@ import shutil
 import time
 from pathlib import Path
 
+import numpy as np
+from scipy import stats
+
 from slidesim.case import load_case
 from slidesim.run import run_scene, scene_from_case
 
@@ -32,6 +35,9 @@ VARIANTS = {
     # the case's own rule (mean measure, floor 80)
     "case_mean5e-3_floor80": dict(measure="mean_impulse_change", tolerance=5e-3,
                                   min_sweeps=80, max_sweeps=200),
+    # the case's rule perturbed by 2 % in its tolerance: how far a run moves by chaos alone
+    "case_perturbed_mean4.9e-3_floor80": dict(measure="mean_impulse_change", tolerance=4.9e-3,
+                                              min_sweeps=80, max_sweeps=200),
     "mean5e-3_floor160": dict(measure="mean_impulse_change", tolerance=5e-3,
                               min_sweeps=160, max_sweeps=400),
     "mean1e-3_floor2": dict(measure="mean_impulse_change", tolerance=1e-3,
@@ -46,6 +52,10 @@ VARIANTS = {
                             relative_tolerance=1e-3, min_sweeps=2, max_sweeps=1000),
     "rms1e-4_rel1e-2": dict(measure="rms_velocity_change", tolerance=1e-4,
                             relative_tolerance=1e-2, min_sweeps=2, max_sweeps=1000),
+    "rms1e-5_rel1e-3": dict(measure="rms_velocity_change", tolerance=1e-5,
+                            relative_tolerance=1e-3, min_sweeps=2, max_sweeps=1000),
+    "rms1e-4_rel3e-4": dict(measure="rms_velocity_change", tolerance=1e-4,
+                            relative_tolerance=3e-4, min_sweeps=2, max_sweeps=1000),
     "rms1e-5_floor2": dict(measure="rms_velocity_change", tolerance=1e-5,
                            min_sweeps=2, max_sweeps=1000),
     # the tight reference: 4x the case's floor of sweeps, a 10x tighter velocity measure than
@@ -68,13 +78,31 @@ def base_checkpoint(out: Path, start: float) -> Path:
     return base
 
 
-def run_variant(out: Path, base: Path, name: str, settings: dict, end: float | None) -> dict:
-    folder = out / name
+class Kick:
+    """Member ``m`` > 0 of a variant's ensemble: before its first step every disk's velocity
+    gets a seeded N(0, (1 nm/s)²) perturbation, a trillionth of the avalanche's speeds. How far
+    the members then spread is the chaos of the flow, which no stopping rule removes."""
+
+    def __init__(self, member: int):
+        self.rng = np.random.default_rng(member)
+        self.done = False
+
+    def __call__(self, sim) -> None:
+        if not self.done:
+            sim.disks.v += self.rng.normal(0.0, 1e-9, sim.disks.v.shape)
+            self.done = True
+
+
+def run_variant(out: Path, base: Path, name: str, settings: dict, end: float | None,
+                member: int = 0) -> dict:
+    folder = out / (name if member == 0 else f"{name}.m{member}")
     if folder.exists():
         shutil.rmtree(folder)
     shutil.copytree(base, folder)
     scene = scene_from_case(load_case(CASE), progress=False)
     scene.sim.solver = dataclasses.replace(scene.sim.solver, **settings)
+    if member:
+        scene.hooks.append(Kick(member))
     cpu = time.process_time()
     wall = time.perf_counter()
     result = run_scene(scene, folder, resume=True, until=end, vtk=False, progress=False,
@@ -85,7 +113,7 @@ def run_variant(out: Path, base: Path, name: str, settings: dict, end: float | N
     before = json.loads((base / "summary.json").read_text())
     steps = summary["n_steps"] - before["n_steps"]
     sweeps = summary["mean_sweeps"] * summary["n_steps"] - before["mean_sweeps"] * before["n_steps"]
-    row = {"variant": name, "settings": settings, "cpu_s": round(cpu, 1),
+    row = {"variant": name, "member": member, "settings": settings, "cpu_s": round(cpu, 1),
            "wall_s": round(wall, 1), "status": result.status, "steps": steps,
            "sweeps_per_step": round(sweeps / max(steps, 1), 1),
            "nonconverged_steps": summary["nonconverged_steps"] - before["nonconverged_steps"]}
@@ -114,29 +142,57 @@ def table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def ensemble_table(rows: list[dict]) -> str:
+    """Markdown: per variant, the mean over its members and the Student-t 95 % half-width."""
+    groups: dict[str, list[dict]] = {}
+    for r in rows:
+        groups.setdefault(r["variant"], []).append(r)
+    lines = ["| stopping rule | members | CPU (s) | sweeps/step | " + " | ".join(FIGURES) + " |",
+             "| --- |" + " ---: |" * (3 + len(FIGURES))]
+    for name, members in groups.items():
+        cells = [name, str(len(members)), f"{np.mean([m['cpu_s'] for m in members]):.0f}",
+                 f"{np.mean([m['sweeps_per_step'] for m in members]):.1f}"]
+        for key in FIGURES:
+            values = np.array([m[key] for m in members if m[key] is not None], float)
+            if values.size == 0:
+                cells.append("—")
+            elif values.size == 1:
+                cells.append(f"{values[0]:.4g}")
+            else:
+                half = stats.t.ppf(0.975, values.size - 1) * values.std(ddof=1) / np.sqrt(values.size)
+                cells.append(f"{values.mean():.4g} ± {half:.2g}")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("out", type=Path)
     parser.add_argument("--start", type=float, default=40.0)
     parser.add_argument("--end", type=float, default=70.0)
     parser.add_argument("--only", default="")
+    parser.add_argument("--members", default="0",
+                        help="ensemble members to run, e.g. 1,2,3 (0: unperturbed)")
     parser.add_argument("--table", nargs="*", type=Path, metavar="JSONL",
                         help="print the markdown table of these study.jsonl files and stop")
     args = parser.parse_args()
     if args.table is not None:
         files = args.table or [args.out / "study.jsonl"]
         rows = [json.loads(line) for f in files for line in f.read_text().splitlines() if line]
-        print(table(rows))
+        print(table([r for r in rows if r.get("member", 0) == 0]))
+        print()
+        print(ensemble_table(rows))
         return
     args.out.mkdir(parents=True, exist_ok=True)
     base = base_checkpoint(args.out, args.start)
     names = [n for n in args.only.split(",") if n] or list(VARIANTS)
     for name in names:
-        row = run_variant(args.out, base, name, VARIANTS[name], args.end)
-        row["start_s"], row["end_s"] = args.start, args.end
-        with open(args.out / "study.jsonl", "a") as f:
-            f.write(json.dumps(row) + "\n")
-        print(json.dumps(row), flush=True)
+        for member in (int(m) for m in args.members.split(",")):
+            row = run_variant(args.out, base, name, VARIANTS[name], args.end, member)
+            row["start_s"], row["end_s"] = args.start, args.end
+            with open(args.out / "study.jsonl", "a") as f:
+                f.write(json.dumps(row) + "\n")
+            print(json.dumps(row), flush=True)
 
 
 if __name__ == "__main__":
