@@ -16,9 +16,14 @@ the round trip at the table's protocol is the run without it.
 
 Per target it writes: the target, the chosen parameters and the table's prediction there, the
 measured φ*_P and c with their 95 % half-widths, the errors (° and %) against the issue's
-budget (1°, 10 %; 5 kN/m for c ≈ 0, the look-up's floor), and the CPU time. The JSON
+budget (1°, 10 % of c; 5 kN/m, the look-up's floor, only for a target c = 0), and the CPU time.
+At the table's own seeds it also gives the paired error per seed: each seed's measured value
+against the table's values of that seed interpolated at the same parameters (the same samples
+on both sides), with its mean and 95 % half-width over the seeds. An interval that excludes 0 is
+an interpolation error of the table, not seed scatter. The JSON
 (``OUT.json``) is rewritten after every target. A rerun skips the targets already in it with the
-same protocol, so an interrupted run loses only the target in flight. The markdown table goes to
+same protocol (a failed one too, unless ``--retry-failed``), so an interrupted run loses only
+the target in flight. The markdown table goes to
 ``OUT.md``. Run one at a time, outside CI (a few minutes of CPU per target).
 """
 
@@ -41,7 +46,13 @@ DEFAULT_OUT = ROOT / "calibration" / "results" / "round_trip"
 DEFAULT_TARGETS = "18:10e3,22:30e3,26:20e3,30:10e3,34:20e3,38:30e3,42:40e3"
 PHI_BUDGET_DEG = 1.0          # issue 16: φ*_P within 1°
 COHESION_BUDGET = 0.10        # and c within 10 %
-COHESION_FLOOR_PA = 5e3       # the look-up's floor for c ≈ 0 (slidesim.calibration_table)
+COHESION_FLOOR_PA = 5e3       # the look-up's floor, used only for a target c = 0
+QUANTITIES = ("phi_peak_deg", "cohesion_pa")
+
+
+def cohesion_budget(c: float) -> float:
+    """The issue's 10 % of the target c, N/m; the look-up's 5 kN/m floor only for c = 0."""
+    return COHESION_BUDGET * abs(c) if c > 0 else COHESION_FLOOR_PA
 
 
 def parse_targets(text: str) -> list[tuple[float, float]]:
@@ -98,7 +109,7 @@ def round_trip(table: dict, phi: float, c: float, protocol: dict, pressures) -> 
     if "failed" in row:
         out["failed"] = row["failed"]
         return out
-    tol_c = max(COHESION_BUDGET * abs(c), COHESION_FLOOR_PA)
+    tol_c = cohesion_budget(c)
     err_phi = row["phi_peak_deg"] - phi
     err_c = row["cohesion_pa"] - c
     out.update(
@@ -118,6 +129,30 @@ def round_trip(table: dict, phi: float, c: float, protocol: dict, pressures) -> 
     return out
 
 
+def paired_errors(table: dict, rows: list[dict], r: dict) -> dict:
+    """Per seed: measured − the table's value of the same seed, interpolated (multilinearly, as
+    the look-up interpolates the means) at the chosen parameters; mean and 95 % half-width
+    (Student's t) over the seeds. Meaningful only at the table's seeds (same samples)."""
+    import numpy as np
+    from scipy import stats
+
+    from slidesim.calibration_table import _model
+
+    x = np.array([[r["parameters"][p] for p in ("mu_s", "mu_r", "sigma_a_pa")]])
+    out = {}
+    for q in QUANTITIES:
+        n = len(rows[0]["per_seed"][q])
+        predicted = []
+        for k in range(n):  # a table of seed k's values
+            seed_table = {**table, "points": [{**row, q: row["per_seed"][q][k]} for row in rows]}
+            predicted.append(float(_model(seed_table, [q]).predict(q, x)[0]))
+        diff = np.array(r["per_seed"][q]) - np.array(predicted)
+        half = float(stats.t.ppf(0.975, n - 1) * diff.std(ddof=1) / np.sqrt(n))
+        out[q] = {"predicted_per_seed": predicted, "error_per_seed": diff.tolist(),
+                  "mean": float(diff.mean()), "ci95": half}
+    return out
+
+
 def markdown(result: dict) -> str:
     proto = result["protocol"]
     lines = [
@@ -128,8 +163,8 @@ def markdown(result: dict) -> str:
         f"Δt {proto['dt_s']:g} s at 1 MN/m, tolerance {proto['tolerance']:g}, "
         f"{proto['membrane']} membrane. Measured values: mean ± 95 % half-width over the seeds.",
         "",
-        "| target φ*_P (°) | target c (kN/m) | μ_s | μ_r | σ_a (kN/m) | φ*_P (°) | c (kN/m) "
-        "| error φ*_P (°) | error c (kN/m, %) | within 1° / 10 % | CPU (s) |",
+        ("| target φ*_P (°) | target c (kN/m) | μ_s | μ_r | σ_a (kN/m) | φ*_P (°) | c (kN/m) "
+         "| error φ*_P (°) | error c (kN/m, %) | within 1° / 10 % | CPU (s) |"),
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in result["targets"]:
         t, p = r["target"], r["parameters"]
@@ -146,12 +181,30 @@ def markdown(result: dict) -> str:
             f"| {e['phi_peak_deg']:+.1f} | {e['cohesion_pa'] / 1e3:+.1f}{pct} "
             f"| {'yes' if ok['phi_peak_deg'] else 'no'} / {'yes' if ok['cohesion_pa'] else 'no'} "
             f"| {r['cpu_time_s']:.0f} |")
+    if not result["seeds_changed"]:
+        lines += ["", ("Paired errors (the same samples): per seed, measured − the table's "
+                       "value of that seed interpolated at the chosen parameters; mean ± 95 % "
+                       "half-width over the seeds."), "",
+                  ("| target φ*_P (°) | target c (kN/m) | φ*_P error per seed (°) | φ*_P paired "
+                   "error (°) | c error per seed (kN/m) | c paired error (kN/m) |"),
+                  "| --- | --- | --- | --- | --- | --- |"]
+        for r in result["targets"]:
+            if "paired" not in r:
+                continue
+            t, a, b = r["target"], r["paired"]["phi_peak_deg"], r["paired"]["cohesion_pa"]
+            lines.append(
+                f"| {t['phi_peak_deg']:g} | {t['cohesion_pa'] / 1e3:g} "
+                f"| {', '.join(f'{v:+.1f}' for v in a['error_per_seed'])} "
+                f"| {a['mean']:+.1f} ± {a['ci95']:.1f} "
+                f"| {', '.join(f'{v / 1e3:+.1f}' for v in b['error_per_seed'])} "
+                f"| {b['mean'] / 1e3:+.1f} ± {b['ci95'] / 1e3:.1f} |")
     s = result["summary"]
-    lines += ["", f"{s['n_within_both']} of {s['n_done']} targets within both budgets; "
-              f"|error φ*_P| ≤ {s['max_abs_error_phi_deg']:.1f}°, |error c| ≤ "
-              f"{s['max_abs_error_c_pa'] / 1e3:.1f} kN/m. CPU: "
-              f"{s['cpu_time_s']:.0f} s for the series ({s['cpu_per_series_s']:.0f} s a series "
-              f"on average), {result['sample_cpu_time_s']:.0f} s for the samples."]
+    lines += ["", (f"{s['n_within_both']} of {s['n_done']} targets within both budgets; "
+                   f"|error φ*_P| ≤ {s['max_abs_error_phi_deg']:.1f}°, |error c| ≤ "
+                   f"{s['max_abs_error_c_pa'] / 1e3:.1f} kN/m. CPU: "
+                   f"{s['cpu_time_s']:.0f} s for the series, failed ones included "
+                   f"({s['cpu_per_series_done_s']:.0f} s a series on average over the targets "
+                   f"that finished), {result['sample_cpu_time_s']:.0f} s for the samples.")]
     return "\n".join(lines) + "\n"
 
 
@@ -168,7 +221,10 @@ def summarise(result: dict) -> dict:
                                          default=math.nan),
             "max_abs_error_c_pa": max((abs(r["error"]["cohesion_pa"]) for r in done),
                                       default=math.nan),
-            "cpu_time_s": cpu, "cpu_per_series_s": cpu / n_series if n_series else math.nan}
+            "cpu_time_s": cpu, "cpu_per_series_s": cpu / n_series if n_series else math.nan,
+            "cpu_per_series_done_s": (sum(r["cpu_time_s"] for r in done)
+                                      / (len(done) * len(result["protocol"]["seeds"]))
+                                      if done else math.nan)}
 
 
 def main(argv=None) -> int:
@@ -182,6 +238,8 @@ def main(argv=None) -> int:
                         help="PHI_DEG:C_PA,... (default: %(default)s)")
     parser.add_argument("--seeds", default=None,
                         help="replace the table's seeds (e.g. 4,5,6); the output says so")
+    parser.add_argument("--retry-failed", action="store_true",
+                        help="rerun the targets stored as failed")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT,
                         help="writes OUT.json and OUT.md (default: %(default)s)")
     args = parser.parse_args(argv)
@@ -210,7 +268,8 @@ def main(argv=None) -> int:
         old = json.loads(out_json.read_text())
         if old.get("protocol") == protocol and old.get("pressures_pa") == pressures \
                 and old.get("table") == table_path:
-            result["targets"] = [r for r in old["targets"] if "failed" not in r]
+            result["targets"] = [r for r in old["targets"]
+                                 if not (args.retry_failed and "failed" in r)]
             result["sample_cpu_time_s"] = old.get("sample_cpu_time_s", 0.0)
     done = {(r["target"]["phi_peak_deg"], r["target"]["cohesion_pa"]) for r in result["targets"]}
 
@@ -240,6 +299,15 @@ def main(argv=None) -> int:
     order = {t: k for k, t in enumerate(targets)}
     result["targets"].sort(key=lambda r: order.get(
         (r["target"]["phi_peak_deg"], r["target"]["cohesion_pa"]), len(order)))
+    for r in result["targets"]:  # the budget and the paired errors, from the stored values
+        if "failed" in r:
+            continue
+        c = r["target"]["cohesion_pa"]
+        tol_c = cohesion_budget(c)
+        r["budget"]["cohesion_pa"] = tol_c
+        r["within_budget"]["cohesion_pa"] = abs(r["error"]["cohesion_pa"]) <= tol_c
+        if not seeds_changed:
+            r["paired"] = paired_errors(table, rows, r)
     result["summary"] = summarise(result)
     write_json(out_json, result)
     out_md.write_text(markdown(result))
