@@ -1,9 +1,12 @@
 # The bundled table's grid with a node at μ_r = 0.05 (docs/calibration.md, "Round trip": φ*_P is
 # concave in μ_r, and the look-up's linear interpolation between μ_r = 0 and 0.1 reads it 2–3° low):
 #   slidesim sweep calibration/sweep_mu_r3.yaml --out calibration/results/table_mu_r3.json --scheduler synchronous
-# 3 × 3 × 2 = 18 points, the protocol of calibration/sweep_small.yaml with the column membrane
-# written out (the bundled table's rows predate protocol.membrane and used it).
-mu_s: [0.1, 0.3, 0.5]
+# The protocol of calibration/sweep_small.yaml with the column membrane written out (the bundled
+# table's rows predate protocol.membrane and used it). μ_s = 0.1 is left out: with today's engine
+# its series diverge again after the Δt/2 retry at this membrane (the first run of this spec with
+# mu_s: [0.1, 0.3, 0.5] stored (0.1, 0, 0) and (0.1, 0.05, 0) as failed, kept in the table file).
+# 2 × 3 × 2 = 12 points.
+mu_s: [0.3, 0.5]
 mu_r: [0.0, 0.05, 0.1]
 sigma_a_pa: [0.0, 1.0e+5]
 # p/σ_a = 1–16 at σ_a = 100 kN/m: the pressures that resolve c (docs/labtests.md, LOW_P)
