@@ -53,6 +53,7 @@ solver:
   dt_s: 2.8e-3                 # criterion 0.05 sqrt(r_min/g) = 0.016 s for r_min = 1 m; 0.18 of it
   theta: 0.5
   tolerance: 5.0e-3
+  convergence: mean_impulse_change  # with the floor below: the rule its documented runs used
   max_sweeps: 200
   min_sweeps: 40               # at 2 sweeps a step the slab creeps and the preparation stalls
                                # (docs/engine.md, "Sweeps in quasi-static packings")

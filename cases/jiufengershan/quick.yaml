@@ -52,11 +52,9 @@ triggers:
 solver:
   dt_s: 4.0e-3                 # criterion 0.05 sqrt(r_min/g) = 0.0226 s for r_min = 2 m
   theta: 0.5
-  tolerance: 5.0e-3
-  max_sweeps: 200
-  min_sweeps: 80               # a floor of sweeps: at 2 a step the slab at rest is under-solved
-                               # and creeps; h_c 21.7 / 18.5 / 21.9 / 21.8 m at 2 / 40 / 80 / 160
-                               # (docs/engine.md, "Sweeps in quasi-static packings")
+  # the stopping rule is the default one (rms velocity change 1e-5 m/s, relative 1e-3, at
+  # most 1 000 sweeps): chosen by the speed-against-error study of docs/benchmarks.md, "Stopping
+  # rules on the reference case"; it replaced a hand-set floor of 80 sweeps a step
 
 run:
   preparation:

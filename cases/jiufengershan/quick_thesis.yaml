@@ -54,6 +54,7 @@ solver:
   dt_s: 4.0e-3                 # criterion 0.05 sqrt(r_min/g) = 0.0226 s for r_min = 2 m
   theta: 0.5
   tolerance: 5.0e-3
+  convergence: mean_impulse_change  # with the floor below: the rule its documented runs used
   max_sweeps: 200
   min_sweeps: 80               # a floor of sweeps: at 2 a step the slab at rest is under-solved
                                # and creeps; h_c 21.7 / 18.5 / 21.9 / 21.8 m at 2 / 40 / 80 / 160

@@ -156,15 +156,6 @@ def _check_solver_run(case: Case, problems: list[Problem]) -> None:
             "set solver.convergence: max_velocity_change (tolerance in m/s) or use "
             "method gauss_seidel",
         ))
-    if case.solver.relative_tolerance > 0 and case.solver.convergence not in (
-            "max_velocity_change", "rms_velocity_change"):
-        problems.append(Problem(
-            "solver.relative_tolerance",
-            f"a fraction of the disks' speed, but convergence {case.solver.convergence} is "
-            "not measured in m/s",
-            "set solver.convergence: rms_velocity_change (or max_velocity_change), or remove "
-            "relative_tolerance",
-        ))
     if case.solver.method == "mprgp" and case.solver.acceleration != "none":
         problems.append(Problem(
             "solver.acceleration",

@@ -5,10 +5,21 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from slidesim.case.base import _Strict
 from slidesim.strict_types import Flag, Integer, Number
+
+STOPPING_DEFAULTS = {
+    "rms_velocity_change": {"tolerance": 1e-5, "relative_tolerance": 1e-3, "max_sweeps": 1000},
+    "max_velocity_change": {"tolerance": 1e-5, "relative_tolerance": 1e-3, "max_sweeps": 1000},
+    "mean_impulse_change": {"tolerance": 1e-3, "relative_tolerance": 0.0, "max_sweeps": 200},
+    "sum_normal": {"tolerance": 1e-3, "relative_tolerance": 0.0, "max_sweeps": 200},
+}
+"""The stopping rule's defaults per convergence measure. The default measure's (rms velocity
+change 1e-5 m/s, relative 1e-3, at most 1 000 sweeps) are those the speed-against-error study
+chose (docs/benchmarks.md, "Stopping rules on the reference case"); the others' are the
+earlier defaults, kept for files that name their measure."""
 
 DT_SAFETY = 0.05
 """Δt criterion: dt ≤ DT_SAFETY·sqrt(r_min/g), i.e. g·dt² ≤ 0.0025·r_min over one step."""
@@ -45,24 +56,26 @@ class SolverSpec(_Strict):
         le=1.0,
         description="θ of the θ-method, in [0.5, 1] (dimensionless; 0.5 in the thesis).",
     )
-    tolerance: Number = Field(
-        default=1e-3,
+    tolerance: Number | None = Field(
+        default=None,
         gt=0,
         lt=1,
-        description="Convergence threshold ε of the chosen measure (dimensionless; thesis "
-        "5e-4 biaxial, 5e-3 simple shear; in m/s with convergence max_velocity_change or "
-        "rms_velocity_change).",
+        description="Convergence threshold ε of the chosen measure: in m/s with convergence "
+        "rms_velocity_change (default 1e-5) or max_velocity_change (1e-5); dimensionless "
+        "with mean_impulse_change or sum_normal (1e-3; thesis 5e-4 biaxial, 5e-3 simple "
+        "shear). A file that sets it must name its convergence measure.",
     )
-    relative_tolerance: Number = Field(
-        default=0.0,
+    relative_tolerance: Number | None = Field(
+        default=None,
         ge=0,
         lt=1,
-        description="With convergence max_velocity_change or rms_velocity_change: stop below "
+        description="With convergence rms_velocity_change or max_velocity_change: stop below "
         "max(tolerance, relative_tolerance × the largest disk speed at the step's start) "
-        "(dimensionless; 0: the tolerance alone).",
+        "(dimensionless; default 1e-3; 0: the tolerance alone; not for the other measures).",
     )
-    max_sweeps: Integer = Field(
-        default=200, ge=1, description="Maximum Gauss–Seidel sweeps per step (count)."
+    max_sweeps: Integer | None = Field(
+        default=None, ge=1, description="Maximum Gauss–Seidel sweeps per step (count; "
+        "default 1 000 with a velocity measure, 200 with the others)."
     )
     min_sweeps: Integer = Field(
         default=2,
@@ -75,12 +88,12 @@ class SolverSpec(_Strict):
     )
     convergence: Literal["mean_impulse_change", "sum_normal", "max_velocity_change",
                          "rms_velocity_change"] = Field(
-        default="mean_impulse_change",
-        description="mean_impulse_change: mean relative change of the impulses between "
-        "sweeps; sum_normal: relative change of ΣN (2.45, thesis); max_velocity_change: the "
-        "largest change of a contact's relative velocity in a sweep, with tolerance in m/s "
-        "(docs/engine.md, \"A measure in velocity units\"); rms_velocity_change: their "
-        "quadratic mean over the active contacts, in m/s.",
+        default="rms_velocity_change",
+        description="rms_velocity_change (default): the quadratic mean over the active "
+        "contacts of the change of their relative velocity in a sweep, in m/s; "
+        "max_velocity_change: the largest such change (docs/engine.md, \"A measure in "
+        "velocity units\"); mean_impulse_change: mean relative change of the impulses between "
+        "sweeps; sum_normal: relative change of ΣN (2.45, thesis).",
     )
     method: Literal["gauss_seidel", "coloured_gauss_seidel", "mprgp"] = Field(
         default="gauss_seidel",
@@ -102,6 +115,26 @@ class SolverSpec(_Strict):
         "preparation always steps dt_s.",
     )
 
+
+
+    @model_validator(mode="after")
+    def _stopping_rule(self) -> "SolverSpec":
+        if "tolerance" in self.model_fields_set and "convergence" not in self.model_fields_set:
+            raise ValueError(
+                "tolerance is given without convergence: its unit is the measure's (m/s for "
+                "the default rms_velocity_change, a ratio for mean_impulse_change, the earlier "
+                "default); fix: add convergence: mean_impulse_change to keep the "
+                "old meaning, or convergence: rms_velocity_change with a tolerance in m/s")
+        defaults = STOPPING_DEFAULTS[self.convergence]
+        if self.relative_tolerance not in (None, 0.0) and defaults["relative_tolerance"] == 0.0:
+            raise ValueError(
+                f"relative_tolerance is a fraction of the disks' speed, but convergence "
+                f"{self.convergence} is not measured in m/s; fix: set convergence: "
+                "rms_velocity_change, or remove relative_tolerance")
+        for key, value in defaults.items():
+            if getattr(self, key) is None:
+                object.__setattr__(self, key, value)
+        return self
 
 class DepositionSpec(_Strict):
     """Geometric deposition of the domains (SPEC §4)."""

@@ -21,7 +21,7 @@ lines:
   BF: {mu_s: 0.4}
 triggers:
   water_table: {rise_rate_m_s: 4.0, final_height_m: 2.0, d_c_m: 1.0}
-solver: {dt_s: 5.0e-3, tolerance: 1.0e-3, max_sweeps: 100}
+solver: {dt_s: 5.0e-3, convergence: mean_impulse_change, tolerance: 1.0e-3, max_sweeps: 100}
 run:
   preparation:
     deposition: {seed: 2}
