@@ -317,7 +317,7 @@ def test_cache_key():
 
     deposited = case_cache_key(_parse(copy.deepcopy(base)), "deposited")
     solver = copy.deepcopy(base)
-    solver["solver"]["tolerance"] = 1e-3
+    solver["solver"].update(convergence="rms_velocity_change", tolerance=1e-4)
     assert case_cache_key(_parse(solver)) != key
     assert case_cache_key(_parse(solver), "deposited") == deposited
     with pytest.raises(ValueError):

@@ -174,7 +174,7 @@ def test_seed_rules(tmp_path):
 
 
 def test_member_paths_are_absolute():
-    ens = build_ensemble(QUICK, ["solver.tolerance=1e-3"], 1)
+    ens = build_ensemble(QUICK, ["solver.max_sweeps=500"], 1)
     section = Path(ens.member_data(ens.members[0])["section"]["file"])
     assert section.is_absolute() and section.is_file()
 

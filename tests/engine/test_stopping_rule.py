@@ -47,13 +47,16 @@ def test_a_fresh_bond_sits_at_the_centre_of_its_ellipse():
 
 @pytest.mark.filterwarnings("ignore:Gauss–Seidel did not converge")
 def test_velocity_measure_bounds_the_bonds_drift_where_a_relative_change_does_not():
-    """The stopping rule of the bundled cases, rms_velocity_change at 1e-4 m/s: over 2 s at
-    rest the worst bond moves 1.8e-4 of its ellipse (measured), so a 100 s run stays under 1 %
-    of the rupture distance; bound 1e-3 over 2 s (5 % over 100 s). The relative impulse change
-    at 5e-3 with two sweeps a step lets the beam sag: 3.2e-2 of the ellipse in 2 s (measured),
-    a bond broken by the solver alone within a minute; bound > 1e-2."""
-    drift, sweeps = drift_after_two_seconds(measure="rms_velocity_change", tolerance=1e-4,
-                                            max_sweeps=2000)
+    """The case files' default stopping rule (slidesim.case.settings.STOPPING_DEFAULTS: rms
+    velocity change 1e-5 m/s, relative 1e-3, ≤ 1 000 sweeps): over 2 s at rest the worst bond
+    moves 1.6e-4 of its ellipse (measured), so a 100 s run stays under 1 % of the rupture
+    distance; bound 1e-3 over 2 s (5 % over 100 s). The relative impulse change at 5e-3 with
+    two sweeps a step lets the beam sag: 3.2e-2 of the ellipse in 2 s (measured), a bond
+    broken by the solver alone within a minute; bound > 1e-2."""
+    from slidesim.case.settings import STOPPING_DEFAULTS
+
+    drift, sweeps = drift_after_two_seconds(measure="rms_velocity_change",
+                                            **STOPPING_DEFAULTS["rms_velocity_change"])
     assert drift < 1e-3
     loose, loose_sweeps = drift_after_two_seconds(measure="mean_impulse_change",
                                                   tolerance=5e-3, min_sweeps=2, max_sweeps=200)
