@@ -32,12 +32,21 @@ def bonded_beam(**solver) -> Simulation:
     return sim
 
 
-def drift_after_two_seconds(**solver) -> tuple[float, float]:
-    """(largest bond separation in units of the rupture ellipse, mean sweeps a step)."""
+def drift_after_two_seconds(**solver) -> tuple[float, float, float]:
+    """(largest bond separation in units of the rupture ellipse, mean sweeps a step, median
+    over the steps after the first 0.1 s of the largest force-balance residual of a disk
+    against its weight, |m Δv/Δt| / (m g) = |Δv| / (g Δt): at rest every disk's loads
+    balance, so what is left is the solver's)."""
     sim = bonded_beam(**solver)
-    sweeps = sum(sim.step().sweeps for _ in range(STEPS))
+    sweeps = 0
+    residuals = []
+    for k in range(STEPS):
+        v_before = sim.disks.v.copy()
+        sweeps += sim.step().sweeps
+        if k >= 100:
+            residuals.append(np.abs(sim.disks.v - v_before).max() / (9.81 * DT))
     assert sim.bonds.n == 155
-    return float(sim.bond_rupture_fractions().max()), sweeps / STEPS
+    return float(sim.bond_rupture_fractions().max()), sweeps / STEPS, float(np.median(residuals))
 
 
 def test_a_fresh_bond_sits_at_the_centre_of_its_ellipse():
@@ -52,15 +61,17 @@ def test_velocity_measure_bounds_the_bonds_drift_where_a_relative_change_does_no
     moves 1.6e-4 of its ellipse (measured), so a 100 s run stays under 1 % of the rupture
     distance; bound 1e-3 over 2 s (5 % over 100 s). The relative impulse change at 5e-3 with
     two sweeps a step lets the beam sag: 3.2e-2 of the ellipse in 2 s (measured), a bond
-    broken by the solver alone within a minute; bound > 1e-2."""
+    broken by the solver alone within a minute; bound > 1e-2. Each disk's force balance: in the
+    median step the worst disk is out of balance by 8e-4 of its weight under the default rule
+    (bound 5e-3), by 0.55 of it under the loose rule (bound > 0.1)."""
     from slidesim.case.settings import STOPPING_DEFAULTS
 
-    drift, sweeps = drift_after_two_seconds(measure="rms_velocity_change",
-                                            **STOPPING_DEFAULTS["rms_velocity_change"])
-    assert drift < 1e-3
-    loose, loose_sweeps = drift_after_two_seconds(measure="mean_impulse_change",
-                                                  tolerance=5e-3, min_sweeps=2, max_sweeps=200)
-    assert loose > 1e-2
+    drift, sweeps, balance = drift_after_two_seconds(
+        measure="rms_velocity_change", **STOPPING_DEFAULTS["rms_velocity_change"])
+    assert drift < 1e-3 and balance < 5e-3
+    loose, loose_sweeps, loose_balance = drift_after_two_seconds(
+        measure="mean_impulse_change", tolerance=5e-3, min_sweeps=2, max_sweeps=200)
+    assert loose > 1e-2 and loose_balance > 0.1
     assert loose_sweeps < sweeps  # the loose rule is cheap: that is its whole appeal
 
 
