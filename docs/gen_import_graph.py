@@ -36,7 +36,8 @@ LAYERS = {
 
 LAYER_OF = {
     "state": "core", "interactions": "core", "errors": "core", "strict_types": "core",
-    "step": "stepping", "simulation": "stepping", "scene_edits": "stepping",
+    "step": "stepping", "simulation": "stepping", "solver_settings": "stepping",
+    "scene_edits": "stepping",
     "time_step": "stepping", "interrupts": "stepping", "packing": "scene",
     "limit_equilibrium": "analysis", "case": "case", "case_template": "case",
     "yaml_input": "case", "scene.prepare": "case", "calibration": "labtests",
