@@ -8,13 +8,15 @@ from typing import Literal
 from pydantic import Field, model_validator
 
 from slidesim.case.base import _Strict
+from slidesim.engine.nlgs import MEASURES
+from slidesim.solver_settings import VELOCITY_MEASURES
 from slidesim.strict_types import Flag, Integer, Number
 
 STOPPING_DEFAULTS = {
-    "rms_velocity_change": {"tolerance": 1e-5, "relative_tolerance": 1e-3, "max_sweeps": 1000},
-    "max_velocity_change": {"tolerance": 1e-5, "relative_tolerance": 1e-3, "max_sweeps": 1000},
-    "mean_impulse_change": {"tolerance": 1e-3, "relative_tolerance": 0.0, "max_sweeps": 200},
-    "sum_normal": {"tolerance": 1e-3, "relative_tolerance": 0.0, "max_sweeps": 200},
+    measure: ({"tolerance": 1e-5, "relative_tolerance": 1e-3, "max_sweeps": 1000}
+              if measure in VELOCITY_MEASURES else
+              {"tolerance": 1e-3, "relative_tolerance": 0.0, "max_sweeps": 200})
+    for measure in MEASURES
 }
 """The stopping rule's defaults per convergence measure. The default measure's (rms velocity
 change 1e-5 m/s, relative 1e-3, at most 1 000 sweeps) are those the speed-against-error study
@@ -115,8 +117,6 @@ class SolverSpec(_Strict):
         "preparation always steps dt_s.",
     )
 
-
-
     @model_validator(mode="after")
     def _stopping_rule(self) -> "SolverSpec":
         if "tolerance" in self.model_fields_set and "convergence" not in self.model_fields_set:
@@ -125,16 +125,16 @@ class SolverSpec(_Strict):
                 "the default rms_velocity_change, a ratio for mean_impulse_change, the earlier "
                 "default); fix: add convergence: mean_impulse_change to keep the "
                 "old meaning, or convergence: rms_velocity_change with a tolerance in m/s")
-        defaults = STOPPING_DEFAULTS[self.convergence]
-        if self.relative_tolerance not in (None, 0.0) and defaults["relative_tolerance"] == 0.0:
+        if self.relative_tolerance not in (None, 0.0) and self.convergence not in VELOCITY_MEASURES:
             raise ValueError(
                 f"relative_tolerance is a fraction of the disks' speed, but convergence "
                 f"{self.convergence} is not measured in m/s; fix: set convergence: "
                 "rms_velocity_change, or remove relative_tolerance")
-        for key, value in defaults.items():
+        for key, value in STOPPING_DEFAULTS[self.convergence].items():
             if getattr(self, key) is None:
                 object.__setattr__(self, key, value)
         return self
+
 
 class DepositionSpec(_Strict):
     """Geometric deposition of the domains (SPEC §4)."""
