@@ -8,15 +8,17 @@ from typing import Literal
 from pydantic import Field, model_validator
 
 from slidesim.case.base import _Strict
-from slidesim.engine.nlgs import MEASURES
-from slidesim.solver_settings import VELOCITY_MEASURES
 from slidesim.strict_types import Flag, Integer, Number
+
+VELOCITY_MEASURES = ("max_velocity_change", "rms_velocity_change")
+"""The measures in m/s: :data:`slidesim.solver_settings.VELOCITY_MEASURES`, not imported so that
+the case layer loads without the numba engine (``slidesim --help``); a test checks they agree."""
 
 STOPPING_DEFAULTS = {
     measure: ({"tolerance": 1e-5, "relative_tolerance": 1e-3, "max_sweeps": 1000}
               if measure in VELOCITY_MEASURES else
               {"tolerance": 1e-3, "relative_tolerance": 0.0, "max_sweeps": 200})
-    for measure in MEASURES
+    for measure in ("mean_impulse_change", "sum_normal", *VELOCITY_MEASURES)
 }
 """The stopping rule's defaults per convergence measure. The default measure's (rms velocity
 change 1e-5 m/s, relative 1e-3, at most 1 000 sweeps) are those the speed-against-error study

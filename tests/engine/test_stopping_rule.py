@@ -95,3 +95,14 @@ def test_a_relative_tolerance_needs_a_measure_in_metres_per_second():
         SolverSettings(measure="mean_impulse_change", relative_tolerance=1e-3)
     with pytest.raises(InputError, match="relative_tolerance"):
         SolverSettings(measure="rms_velocity_change", relative_tolerance=1.5)
+
+
+def test_the_case_files_know_the_solvers_measures():
+    """slidesim.case.settings keeps its own copy of the velocity measures (it must load without
+    numba): it must name the same measures as the solver."""
+    from slidesim.case.settings import STOPPING_DEFAULTS, VELOCITY_MEASURES
+    from slidesim.engine.nlgs import MEASURES
+    from slidesim import solver_settings
+
+    assert set(STOPPING_DEFAULTS) == set(MEASURES)
+    assert set(VELOCITY_MEASURES) == set(solver_settings.VELOCITY_MEASURES)
