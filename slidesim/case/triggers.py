@@ -5,6 +5,8 @@ end time) is registered in :data:`slidesim.loads.triggers.TRIGGERS` under the sa
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import Field
 
 from slidesim.case.base import Point, _Strict
@@ -58,6 +60,13 @@ class WaterTableSpec(_Strict):
     )
     gamma_w_n_m3: Number = Field(
         default=9810.0, gt=0, description="Unit weight of water γ_w (N/m³)."
+    )
+    buoyancy: Literal["centre", "area"] = Field(
+        default="centre",
+        description="How much of a disk carries pore pressure: centre: the whole disk "
+        "(V = π r²) once its centre is below the table; area: the part of the disk below the "
+        "table (the circular segment it cuts), so the force grows continuously as the table "
+        "crosses the disk (docs/loads.md).",
     )
 
 

@@ -80,7 +80,8 @@ FIELDS: tuple[OutputField, ...] = (
     OutputField("frames/displacement", "m", "(f, n)", "Distance of each disk from its "
                 "reference position."),
     OutputField("frames/submerged", "1", "(f, n)", "1 where the disk is below the water table "
-                "and still carries buoyancy (displacement below the water table's D_c)."),
+                "(its centre; with buoyancy: area, any part of it) and still carries buoyancy "
+                "(displacement below the water table's D_c)."),
     OutputField("frames/weakened", "1", "(f, n)", "1 where a line's strength for this disk has "
                 "dropped (bond broken or slip past D_c)."),
     OutputField("frames/water_level", "m", "(f,)", "Water table height at each frame (0 without "
@@ -127,7 +128,8 @@ FIELDS: tuple[OutputField, ...] = (
     OutputField("series/max_overlap", "m", "(s,)", "Largest overlap at the end of the step."),
     OutputField("series/n_contacts", "1", "(s,)", "Contacts in the contact list."),
     OutputField("series/n_bonds", "1", "(s,)", "Intact bonds."),
-    OutputField("series/n_submerged", "1", "(s,)", "Disks carrying buoyancy."),
+    OutputField("series/n_submerged", "1", "(s,)", "Disks carrying buoyancy (with buoyancy: "
+                "area, the partly submerged ones included)."),
     OutputField("series/n_weakened", "1", "(s,)", "Disks for which a line has weakened."),
     OutputField("series/work_gravity", "J", "(s,)", "Work of gravity on the disks over the step, "
                 "m g · Δx (energy ledger, slidesim.step.energy)."),

@@ -1,8 +1,8 @@
 """A rising water table: pore-pressure force on the submerged disks (SPEC §6, thesis 5.2.3, 5.3.4).
 
 The pore pressure is superposed on the granular model (5.7): each submerged disk gets
-F_p = −V ∇p at its centre, V = π r² (1 m slice). The pressure field is that of a table with
-seepage parallel to it ("locally parallel seepage"):
+F_p = −V ∇p at its centre, V = π r² (1 m slice; or its part below the table, see below). The
+pressure field is that of a table with seepage parallel to it ("locally parallel seepage"):
 
     p = γ_w cos α · d,     ∇p = −γ_w cos α · n,     F_p = V γ_w cos α · n          (5.8, 5.9)
 
@@ -11,10 +11,29 @@ table measured normal to it. For a table parallel to the bedding α = θ, the di
 surface, and F_p = V γ_w cos θ normal to the bedding (5.9, fig. 5.9); for a horizontal table it
 is Archimedes' V γ_w upwards.
 
-A disk is *submerged* when its centre is below the table (d > 0); the whole V then counts (no
-partial volume). Its force is *switched off*, irreversibly, once its displacement since the
-trigger start (``sim.displacement()``, measured from ``sim.mark_reference()``, which the runner
-calls when the trigger starts) exceeds D_c: dynamic, dilatant flow is treated as dry (5.2.3).
+How much of a disk counts (``buoyancy``, case key ``triggers.water_table.buoyancy``):
+
+- ``"centre"`` (the default): a disk is *submerged* when its centre is below the table (d > 0)
+  and the whole V = π r² counts; the force jumps from 0 to V γ_w cos α as the centre crosses the
+  table. (The thesis, 5.7, applies −V ∇p to each "immersed" particle without saying how a partly
+  immersed one counts.)
+- ``"area"``: the disk's area below the table counts, A_sub = the circular segment cut by the
+  table (:func:`submerged_area`); with d the signed depth of the centre normal to the table,
+
+      A_sub = r² acos(−d/r) + d √(r² − d²)    for |d| < r,   0 for d ≤ −r,   π r² for d ≥ r,
+
+  so the force F_p = A_sub γ_w cos α n grows continuously from 0 (table touching the disk's
+  bottom) to V γ_w cos α (table at its top). A disk is *submerged* as soon as part of it is below
+  the table (d > −r). The pressure on a circle acts through its centre: no torque. For a
+  :class:`PolylineTable` d is the depth normal to the segment under the centre (d = D cos α_s):
+  exact while the disk's cut chord lies over that segment; within r of a kink the chord crosses
+  onto the next segment and A_sub is that of the centre's segment extended (an approximation of
+  order r² |Δα|).
+
+A disk's force is *switched off*, irreversibly, once its displacement since the trigger start
+(``sim.displacement()``, measured from ``sim.mark_reference()``, which the runner calls when the
+trigger starts) exceeds D_c: dynamic, dilatant flow is treated as dry (5.2.3). The switch-off is
+the same in both modes.
 
 Geometry of the table (height h(t) given by a schedule, see :class:`HeightSchedule`, in
 :mod:`slidesim.loads.water_schedule`):
@@ -46,6 +65,22 @@ from slidesim.loads.water_schedule import (  # noqa: F401  (the schedules are re
 
 GAMMA_W = 9810.0
 """Unit weight of water γ_w, N/m³ (thesis 5.3.4)."""
+
+BUOYANCY_MODES = ("centre", "area")
+"""How much of a disk carries pore pressure: its whole area once its centre is below the table,
+or its area below the table (the case key ``triggers.water_table.buoyancy``)."""
+
+
+def submerged_area(depth: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """(k,) m², area of each disk below a straight table (the circular segment it cuts).
+
+    ``depth``: (k,) m, signed depth of the centre below the table, normal to it (negative
+    above); ``r``: (k,) m. A = r² acos(−d/r) + d √(r² − d²) for |d| < r (∫ 2√(r² − s²) ds from
+    s = −r to d), clipped to 0 above (d ≤ −r) and π r² below (d ≥ r).
+    """
+    r = np.asarray(r, float)
+    q = np.clip(np.asarray(depth, float) / r, -1.0, 1.0)
+    return r * r * (np.arccos(-q) + q * np.sqrt(1.0 - q * q))
 
 
 # --------------------------------------------------------------------------------- geometry
@@ -150,7 +185,8 @@ class PolylineTable:
 
 # --------------------------------------------------------------------------------- the load
 class WaterTable:
-    """The water-table load: F_p = V γ_w cos α n on each active submerged disk (5.9).
+    """The water-table load: F_p = V γ_w cos α n on each active submerged disk (5.9), V the
+    disk's whole area (``buoyancy="centre"``) or its area below the table (``"area"``).
 
     Args:
         geometry: a :class:`PlaneTable` or :class:`PolylineTable`.
@@ -159,13 +195,18 @@ class WaterTable:
         d_c: m, displacement since the trigger start beyond which a disk's force is switched
             off (irreversibly); None: never.
         gamma_w: N/m³, unit weight of water.
+        buoyancy: ``"centre"`` (whole disk once its centre is below the table) or ``"area"``
+            (the disk's area below the table, :func:`submerged_area`).
 
     Outputs: :meth:`level`, :meth:`submerged`, :meth:`active` (submerged and not switched off),
     :attr:`switched_off` (per disk), :meth:`pore_pressure_resultant` (U on a line).
     """
 
     def __init__(self, geometry, schedule: HeightSchedule, start_time: float = 0.0,
-                 d_c: float | None = 5.0, gamma_w: float = GAMMA_W):
+                 d_c: float | None = 5.0, gamma_w: float = GAMMA_W, buoyancy: str = "centre"):
+        if buoyancy not in BUOYANCY_MODES:
+            raise InputError(f"water table: buoyancy must be one of {', '.join(BUOYANCY_MODES)}, "
+                             f"not {buoyancy!r}")
         if not gamma_w > 0:
             raise InputError("water table: gamma_w must be > 0 N/m³")
         if d_c is not None and not d_c > 0:
@@ -175,6 +216,7 @@ class WaterTable:
         self.start_time = float(start_time)
         self.d_c = d_c
         self.gamma_w = float(gamma_w)
+        self.buoyancy = buoyancy
         self.switched_off = np.zeros(0, bool)
 
     @classmethod
@@ -196,7 +238,7 @@ class WaterTable:
             if spec.dip_deg is not None:
                 geometry = PlaneTable(geometry.anchor, spec.dip_deg)
         return cls(geometry, schedule_from_spec(spec), start_time + spec.start_s, spec.d_c_m,
-                   spec.gamma_w_n_m3)
+                   spec.gamma_w_n_m3, spec.buoyancy)
 
     # ------------------------------------------------------------------ state
     def level(self, t: float) -> float:
@@ -217,9 +259,24 @@ class WaterTable:
             self.switched_off |= sim.displacement() > self.d_c
 
     def submerged(self, sim, t: float | None = None) -> np.ndarray:
-        """(n,) bool, disks whose centre is below the table at time t (default sim.t)."""
+        """(n,) bool, disks below the table at time t (default sim.t): their centre
+        (``buoyancy="centre"``), any part of them (``"area"``: d > −r, A_sub > 0)."""
         h = self.level(sim.t if t is None else t)
-        return self.geometry.depth(sim.disks.x, h) > 0
+        depth = self.geometry.depth(sim.disks.x, h)
+        if self.buoyancy == "area":
+            return depth > -sim.disks.r
+        return depth > 0
+
+    def submerged_volume(self, sim, t: float | None = None) -> np.ndarray:
+        """(n,) m² (per metre of slice), the part of each disk that carries pore pressure at
+        time t, switched-off disks included: π r² where the centre is below the table
+        (``"centre"``), the area below the table (``"area"``); 0 elsewhere."""
+        h = self.level(sim.t if t is None else t)
+        depth = self.geometry.depth(sim.disks.x, h)
+        r = sim.disks.r
+        if self.buoyancy == "area":
+            return submerged_area(depth, r)
+        return np.where(depth > 0, np.pi * r * r, 0.0)
 
     def active(self, sim, t: float | None = None) -> np.ndarray:
         """(n,) bool, submerged disks whose force is on (displacement never exceeded D_c)."""
@@ -232,7 +289,10 @@ class WaterTable:
         on = self.active(sim, t)
         f = np.zeros((sim.disks.n, 2))
         if on.any():
-            volume = np.pi * sim.disks.r[on] ** 2
+            if self.buoyancy == "area":
+                volume = self.submerged_volume(sim, t)[on]
+            else:
+                volume = np.pi * sim.disks.r[on] ** 2  # the original expression: bits unchanged
             f[on] = volume[:, None] * self.geometry.force_per_volume(sim.disks.x[on], self.gamma_w)
         return f
 
