@@ -23,12 +23,13 @@ LAYERS = {
     "engine": "engine/ (numba kernels)",
     "loads": "loads/",
     "stepping": "step, simulation, scene_edits, time_step",
-    "analysis": "analysis/, limit_equilibrium",
+    "analysis": "analysis/",
     "scene": "scene/, packing",
     "io": "io/",
     "case": "case/, yaml_input, scene.prepare, calibration_table, strength_targets",
     "labtests": "labtests/, calibration",
-    "run": "run/, run_summary, run_recorder, ensemble*",
+    "report": "report/",
+    "run": "run/, ensemble*",
     "checks": "verification*, bench*",
     "cli": "cli*",
 }
@@ -39,7 +40,7 @@ LAYER_OF = {
     "step": "stepping", "simulation": "stepping", "solver_settings": "stepping",
     "scene_edits": "stepping",
     "time_step": "stepping", "interrupts": "stepping", "packing": "scene",
-    "limit_equilibrium": "analysis", "case": "case", "case_template": "case",
+    "case": "case", "case_template": "case",
     "yaml_input": "case", "scene.prepare": "case", "calibration": "labtests",
     "calibration_table": "case", "strength_targets": "case", "cluster": "core",
     "ensemble": "run", "ensemble_spec": "run", "ensemble_table": "run",
@@ -55,7 +56,7 @@ def layer_of(module: str) -> str:
     head = name.partition(".")[0]
     if not head:
         return "core"  # the package itself
-    if head in ("engine", "loads", "scene", "labtests", "analysis", "io", "case"):
+    if head in ("engine", "loads", "scene", "labtests", "analysis", "io", "case", "report"):
         return head
     if head.startswith("cli"):
         return "cli"

@@ -3,7 +3,7 @@ varied values, the mean, standard deviation, n and 95 % interval of the mean of 
 (``ensemble_summary.csv`` / ``.json``).
 
 The figures are the headline keys of each member's ``summary.json``
-(:data:`slidesim.run_summary.SUMMARY_KEYS`, docs/outputs.md). The interval of the mean of n
+(:data:`slidesim.report.summary_keys.SUMMARY_KEYS`, docs/outputs.md). The interval of the mean of n
 values x_i with mean x̄ and sample standard deviation s (ddof = 1) is
 
     x̄ ± t_{0.975, n−1} · s / √n        (Student's t, scipy.stats.t.ppf)

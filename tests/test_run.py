@@ -117,7 +117,7 @@ def test_equilibrium_stop_only_after_triggers(tmp_path):
 
 
 def test_duration_stop_and_summary_keys(tmp_path):
-    from slidesim.run import SUMMARY_KEYS
+    from slidesim.report.summary_keys import SUMMARY_KEYS
 
     scene = tiny_scene(duration=0.1)
     result = run_scene(scene, tmp_path, vtk=True, progress=False, figures=True)
@@ -154,7 +154,7 @@ def test_divergence_writes_partial_outputs_and_raises(tmp_path):
 
 
 def test_critical_height_and_phases_definition():
-    from slidesim.run import FAILURE_SPEED_M_S, phase_times
+    from slidesim.report.phases import FAILURE_SPEED_M_S, phase_times
 
     dt = 0.01
     t = np.arange(0, 30, dt)

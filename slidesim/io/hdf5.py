@@ -4,8 +4,9 @@ Every dataset the writer may create is declared once in
 :data:`slidesim.io.result_layout.FIELDS` with its units, shape and description (STYLE habit
 8); the writer copies them into the ``units`` and ``description`` attributes, and
 ``docs/outputs.md`` is generated from the same registry (:func:`registry_markdown`,
-``python -m slidesim.run_summary``). Paths with ``{line}`` are repeated for every named line of the
-section. The root carries the case file text, the software version and the format version.
+``python -m slidesim.report.summary_keys``). Paths with ``{line}`` are repeated for every named
+line of the section. The root carries the case file text, the software version and the format
+version.
 
 Every axis is a named dimension (:data:`DIMENSIONS`): the writer makes ``frames/time`` and
 ``series/time`` HDF5 dimension scales, adds the scales ``disk`` (0 … n−1) and ``xy`` (the labels

@@ -6,8 +6,8 @@
 The loop, per step: check the end criteria (below), step, record the per-step series, write an
 output frame every ``output_interval_s``, write a checkpoint every ``checkpoint_every`` steps.
 At the end: ``result.h5`` (:mod:`slidesim.io.hdf5`), ``summary.json``
-(:mod:`slidesim.run_summary`), ``figures/`` (:mod:`slidesim.io.run_figures`) and ``vtk/``
-(:mod:`slidesim.io.vtk`); the series and frames are kept by :mod:`slidesim.run_recorder`.
+(:mod:`slidesim.report.summary`), ``figures/`` (:mod:`slidesim.io.run_figures`) and ``vtk/``
+(:mod:`slidesim.io.vtk`); the series and frames are kept by :mod:`slidesim.run.recorder`.
 
 Checkpoints (``checkpoint.npz``, :mod:`slidesim.io.checkpoint`: arrays and JSON, never a
 pickle, with a checksum and the identity of the case and scene) hold ``sim.state_dict()``, the
@@ -24,7 +24,9 @@ writable, locked against a second run, and holding no other run unless ``overwri
 The package: :mod:`~slidesim.run.scene` (RunSettings, RunScene, RunResult),
 :mod:`~slidesim.run.from_case` (the scene of a case, its triggers from the registry
 :data:`slidesim.loads.triggers.TRIGGERS`), :mod:`~slidesim.run.loop`,
-:mod:`~slidesim.run.checkpoints` and :mod:`~slidesim.run.outputs`; :func:`run_case` below.
+:mod:`~slidesim.run.recorder`, :mod:`~slidesim.run.checkpoints` and :mod:`~slidesim.run.outputs`;
+:func:`run_case` below. What the outputs report (summary.json, the phases, the limit-equilibrium
+comparison) is :mod:`slidesim.report`.
 Every name is importable from ``slidesim.run``.
 """
 
@@ -42,28 +44,12 @@ from slidesim.run.loop import (UNRELAXED_SUFFIX, _end_reason, _install_removal_t
 from slidesim.run.outputs import (RESULT_NAME, SUMMARY_NAME, _write_diverged_outputs,
                                   _write_outputs)
 from slidesim.run.scene import RunResult, RunScene, RunSettings
-from slidesim.run_summary import (  # noqa: F401  (re-exported: tests, docs)
-    CRITERIA_DOC,
-    DESTABILISATION_SPEED_M_S,
-    FAILURE_SPEED_M_S,
-    MOBILISED,
-    PROPAGATION_SPEED_M_S,
-    SMOOTHING_S,
-    SUMMARY_KEYS,
-    _solid_fraction,
-    build_summary,
-    energy_balance,
-    phase_times,
-    static_phase_check,
-)
 
 __all__ = [
-    "CHECKPOINT_NAME", "CRITERIA_DOC", "DESTABILISATION_SPEED_M_S", "FAILURE_SPEED_M_S",
-    "MOBILISED", "PROPAGATION_SPEED_M_S", "RESULT_NAME", "SMOOTHING_S", "SUMMARY_KEYS",
-    "SUMMARY_NAME", "UNRELAXED_SUFFIX", "RunResult", "RunScene", "RunSettings",
-    "build_summary", "case_identity", "energy_balance", "install_triggers", "phase_times",
-    "relaxation_failure", "run_case", "run_scene", "scene_from_case", "settings_from_case",
-    "static_phase_check", "time_step_control", "trigger_end_time",
+    "CHECKPOINT_NAME", "RESULT_NAME", "SUMMARY_NAME", "UNRELAXED_SUFFIX", "RunResult",
+    "RunScene", "RunSettings", "case_identity", "install_triggers", "relaxation_failure",
+    "run_case", "run_scene", "scene_from_case", "settings_from_case", "time_step_control",
+    "trigger_end_time",
 ]
 _PRIVATE = (_checkpoint_state, _object_state, _restore_checkpoint, _restore_object_state,
             _stateful_objects, _STATE_TYPES, _prep_progress, _weakened_function, _end_reason,

@@ -12,7 +12,7 @@ import numpy as np
 from slidesim.errors import InputError
 from slidesim.io import checkpoint
 from slidesim.run.scene import RunScene
-from slidesim.run_recorder import Recorder
+from slidesim.run.recorder import Recorder
 
 CHECKPOINT_NAME = checkpoint.NAME
 

@@ -1,5 +1,6 @@
 """A run's scene from a case: the prepared (cached) relaxed scene, the line strengths and the
-registered triggers installed, the run settings, the limit-equilibrium comparison."""
+registered triggers installed, the run settings, the limit-equilibrium estimate
+(:func:`slidesim.report.le_comparison.scene_estimate`)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,6 @@ import numpy as np
 from slidesim.case.cache_key import canonical_sha256
 from slidesim.errors import RelaxationFailedError
 from slidesim.run.scene import RunScene, RunSettings
-from slidesim.run_summary import _solid_fraction
 
 log = logging.getLogger("slidesim.run")
 
@@ -90,7 +90,6 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
                     checkpoint_every: int | None = None) -> RunScene:
     """Prepare (or load the cached) relaxed scene of ``case`` and install its triggers."""
     from slidesim.scene.prepare import prepare
-
     from slidesim.scene.relax import RelaxationWarning
 
     allow_unrelaxed = bool(case.run.preparation.relaxation.allow_unrelaxed)
@@ -116,26 +115,9 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
             points = np.vstack([s.segments.a[sel], s.segments.b[sel][-1:]])
             return _w.pore_pressure_resultant(points, s.t)
 
-    le = None
-    le_error = None
-    le_inputs = None
-    from slidesim.limit_equilibrium import NotApplicable
+    from slidesim.report.le_comparison import scene_estimate  # shapely, scipy: when run
 
-    try:
-        from slidesim.limit_equilibrium import SlabGeometry, Strengths, critical_water_height
-
-        if case.triggers.water_table is not None:
-            le_inputs = (SlabGeometry.from_case(case), Strengths.from_case(case),
-                         _solid_fraction(sim, case))
-            le_result = critical_water_height(*le_inputs[:2])
-            le = None if le_result.height is None else float(le_result.height)
-            if le is None:
-                le_error = (f"no root of FS(h_w) = 1 on [0, {le_result.h_max:g}] m: FS dry "
-                            f"{le_result.fs_dry:.3g}, at h_max {le_result.fs_max_height:.3g}")
-    except NotApplicable as exc:  # another geometry: no number rather than a wrong one
-        le_error = f"not applicable: {exc}"
-    except Exception as exc:  # the LE estimate is a comparison, never a reason to fail the run
-        le_error = f"{type(exc).__name__}: {exc}"
+    le, le_error, le_inputs = scene_estimate(case, sim)
     resolved_lines = case.resolved_lines()
     cs = case.cross_section
     lines = {name: (role, np.asarray(cs.line(name).points, float))
@@ -166,9 +148,8 @@ def time_step_control(case):
     spec = case.solver.adaptive
     if spec is None:
         return None
-    from slidesim.time_step import AdaptiveTimeStep
-
     from slidesim.loads import triggers
+    from slidesim.time_step import AdaptiveTimeStep
 
     dt_max = triggers.longest_step(case, case.solver.dt_s, spec.dt_max_s)
     return AdaptiveTimeStep(case.solver.dt_s, dt_max, spec.displacement_fraction)

@@ -15,7 +15,7 @@ from slidesim.run.checkpoints import (CHECKPOINT_NAME, _checkpoint_state, _read_
                                       _restore_checkpoint)
 from slidesim.run.outputs import _write_diverged_outputs, _write_outputs
 from slidesim.run.scene import RunResult, RunScene, RunSettings
-from slidesim.run_recorder import Recorder
+from slidesim.run.recorder import Recorder
 
 log = logging.getLogger("slidesim.run")
 
@@ -41,7 +41,8 @@ def run_scene(scene: RunScene, out_dir: str | Path, resume: bool = False,
               until: float | None = None, vtk: bool = True, progress: bool = True,
               figures: bool = True, extra_summary: dict | None = None,
               overwrite: bool = False) -> RunResult:
-    """Run ``scene`` to its end criterion (see :data:`CRITERIA_DOC`), writing into ``out_dir``.
+    """Run ``scene`` to its end criterion (see :data:`slidesim.report.summary_keys.
+    CRITERIA_DOC`), writing into ``out_dir``.
 
     ``until``: stop at this time since the relaxed state (s) with status "until" and a
     checkpoint, so that ``resume=True`` continues. The folder is claimed first

@@ -11,9 +11,9 @@ import numpy as np
 from slidesim import __version__
 from slidesim.io.atomic import write_text
 from slidesim.io.finite_json import finite
+from slidesim.report.summary import build_summary
+from slidesim.run.recorder import Recorder
 from slidesim.run.scene import RunResult, RunScene
-from slidesim.run_recorder import Recorder
-from slidesim.run_summary import build_summary
 
 RESULT_NAME = "result.h5"
 SUMMARY_NAME = "summary.json"

@@ -91,11 +91,11 @@ def test_not_a_result_file(tmp_path):
 
 def test_docs_outputs_is_generated_from_the_registry():
     doc = (ROOT / "docs" / "outputs.md").read_text(encoding="utf-8")
-    from slidesim.run_summary import outputs_markdown
+    from slidesim.report.summary_keys import outputs_markdown
 
     assert doc == outputs_markdown(), (
         "docs/outputs.md is out of date: regenerate with "
-        "`python -m slidesim.run_summary > docs/outputs.md`")
+        "`python -m slidesim.report.summary_keys > docs/outputs.md`")
 
 
 @pytest.mark.parametrize("n", [10, 5000], ids=["contiguous", "compressed"])

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent / "io"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "io"))
 
 from slidesim.io.hdf5 import read_result  # noqa: E402
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from slidesim.case import load_case
-from slidesim.limit_equilibrium import (
+from slidesim.report.limit_equilibrium import (
     TABLE_5_1_MATERIAL,
     SlabGeometry,
     Strength,
@@ -105,7 +105,7 @@ def test_dem_comparison_with_a_given_toe(case):
     water; at the critical height SR + toe balance the driving force exactly."""
     from dataclasses import replace
 
-    from slidesim.limit_equilibrium import dem_comparison
+    from slidesim.report.le_comparison import dem_comparison
 
     g, s = SlabGeometry.from_case(case), Strengths.from_case(case)
     base = dem_comparison(g, s, g.solid_fraction, None)
@@ -159,7 +159,7 @@ def _quick(tmp_path, water=None, sr_points=None):
 ])
 def test_estimate_refused_outside_a_planar_sr_and_a_parallel_table(tmp_path, water, sr_points,
                                                                    words):
-    from slidesim.limit_equilibrium import NotApplicable
+    from slidesim.report.limit_equilibrium import NotApplicable
 
     case = _quick(tmp_path, water, sr_points)
     with pytest.raises(NotApplicable, match=words):
