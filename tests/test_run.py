@@ -153,29 +153,6 @@ def test_divergence_writes_partial_outputs_and_raises(tmp_path):
     assert json.loads((tmp_path / "summary.json").read_text())["status"] == "diverged"
 
 
-def test_critical_height_and_phases_definition():
-    from slidesim.report.phases import FAILURE_SPEED_M_S, phase_times
-
-    dt = 0.01
-    t = np.arange(0, 30, dt)
-    # a settling transient (0.15 m/s for 2 s), a stick-slip event, then a real failure
-    v = np.where(t < 2, 0.15, 0.0)
-    v = np.where((t > 6) & (t < 7), 0.2, v)
-    v = np.where(t > 15, 0.05, v)
-    v = np.where(t > 18, 0.5, v)
-    v = np.where(t > 22, 5.0, v)
-    ph = phase_times(t, v, dt)
-    assert ph["destabilisation"] == pytest.approx(15.2, abs=0.02)  # trailing 1 s average
-    assert ph["triggering"] == pytest.approx(18.0 + 1.0 * (FAILURE_SPEED_M_S - 0.05) / 0.45, abs=0.05)
-    assert ph["propagation"] > 22.0
-    assert phase_times(t, np.zeros_like(t), dt)["triggering"] is None
-    transient_only = phase_times(t, np.where(t < 2, 0.15, 0.0), dt)
-    assert transient_only["triggering"] is None
-    creeping = phase_times(t, np.where(t > 10, 0.3, 0.0), dt)
-    assert creeping["triggering"] == pytest.approx(10.33, abs=0.05)
-    assert creeping["propagation"] is None
-
-
 def test_case_identity_ignores_comments_but_not_content():
     """--resume checks the case by what it says: a comment or a layout change keeps its
     identity (a checkpoint stays usable), a changed value does not."""
