@@ -33,6 +33,7 @@ from typing import Any
 from pydantic import BaseModel
 
 from slidesim.errors import InputError
+from slidesim.errors import did_you_mean as _closest
 
 FORMAT = "slidesim-ensemble"
 VERSION = 1
@@ -124,13 +125,6 @@ def _candidates(annotation: Any) -> list[Any]:
     if origin in (typing.Union, types.UnionType):
         return [c for arg in typing.get_args(annotation) for c in _candidates(arg)]
     return [annotation]
-
-
-def _closest(name: str, options: list[str]) -> str:
-    import difflib
-
-    match = difflib.get_close_matches(name, options, n=1, cutoff=0.5)
-    return f"; did you mean '{match[0]}'?" if match else ""
 
 
 def _all_defaults(annotation: Any) -> bool:

@@ -53,7 +53,7 @@ from slidesim.case.check_fields import (  # noqa: F401, E402
 from slidesim.case.check_section import (  # noqa: F401, E402
     _DEGREE_HINT, _check_extent_file, _check_extent_inline, _check_section, _extent_problem,
     _names_and_attr, _section_fix, _section_item_path)
-from slidesim.case.check_triggers import _check_erosion_reach, _check_triggers  # noqa: F401, E402
+from slidesim.case.check_triggers import _check_triggers  # noqa: F401, E402
 from slidesim.case.loader import _cross_check  # noqa: F401, E402
 from slidesim.case.materials import _check_against_target, _same  # noqa: F401, E402
 from slidesim.case.model import _pair_key  # noqa: F401, E402

@@ -3,7 +3,6 @@ all, and the translation of pydantic's errors into problems with fixes."""
 
 from __future__ import annotations
 
-import difflib
 import types
 import typing
 from dataclasses import dataclass
@@ -13,6 +12,7 @@ from typing import Any
 from pydantic import BaseModel
 
 from slidesim.case.model import Case
+from slidesim.errors import did_you_mean as _closest
 
 
 @dataclass(frozen=True)
@@ -116,11 +116,6 @@ def _model_at(loc: tuple[Any, ...]) -> type[BaseModel] | None:
         if isinstance(c, type) and issubclass(c, BaseModel):
             return c
     return None
-
-
-def _closest(name: str, options: list[str]) -> str:
-    match = difflib.get_close_matches(name, options, n=1, cutoff=0.5)
-    return f"; did you mean '{match[0]}'?" if match else ""
 
 
 def _problem_from_pydantic(err: dict[str, Any]) -> Problem:

@@ -21,6 +21,12 @@ intact bonds without force; tangential forces, bond events, water surface, table
 scales)."""
 
 
+OUTPUT_MASKS: tuple[str, ...] = ("submerged", "weakened")
+"""The per-disk masks a run records, each as ``frames/<name>`` (f, n) and ``series/n_<name>``
+(s,) below: the triggers provide them (:meth:`slidesim.loads.base.Trigger.output_masks`), and
+the line strengths the weakened disks. A new mask: its name here and its two fields."""
+
+
 @dataclass(frozen=True)
 class OutputField:
     """One dataset of the result file: path (``{line}`` per named line), units, shape, text."""

@@ -71,15 +71,18 @@ class DiskForces:
 class InstalledTriggers:
     """What installing a case's triggers gives the run (:func:`slidesim.loads.triggers.install`).
 
-    ``water``: the load whose level and submerged mask the outputs record (a
+    ``water``: the load whose level the outputs record (a
     :class:`~slidesim.loads.water_table.WaterTable`), or None; ``hooks``: callables ``hook(sim)``
     the run loop calls before each step (e.g. the erosion window); ``objects``: trigger name →
-    what its :meth:`Trigger.install` returned, in registry order.
+    what its :meth:`Trigger.install` returned, in registry order; ``masks``: callables
+    ``masks(sim)`` → {mask name: (n,) bool}, each installed trigger's
+    :meth:`Trigger.output_masks`, in registry order.
     """
 
     water: Any = None
     hooks: list[Callable] = field(default_factory=list)
     objects: dict[str, Any] = field(default_factory=dict)
+    masks: list[Callable] = field(default_factory=list)
 
 
 class Trigger:
@@ -87,8 +90,10 @@ class Trigger:
 
     A trigger owns everything the run needs of it: its spec in a case (:meth:`spec`, by default
     ``case.triggers.<name>``), its installation on the simulation (:meth:`install`: add a load,
-    a hook, ...), the time it has finished (:meth:`end_time`: the stop criterion waits for it)
-    and the longest time step it allows an adaptive run (:meth:`longest_step`). The run iterates
+    a hook, ...), the time it has finished (:meth:`end_time`: the stop criterion waits for it),
+    the longest time step it allows an adaptive run (:meth:`longest_step`), the per-disk masks
+    it adds to the outputs (:meth:`output_masks`) and its spec's cross-checks against the rest
+    of the case (:meth:`check`). The run iterates
     :data:`slidesim.loads.triggers.TRIGGERS`; a new trigger is its spec in the case schema
     (:mod:`slidesim.case.triggers`), one module in ``loads/`` and one line in the registry.
     """
@@ -99,6 +104,14 @@ class Trigger:
     def spec(self, case) -> Any:
         """The trigger's spec in ``case``; None when the case does not use it."""
         return getattr(case.triggers, self.name, None)
+
+    def check(self, case, spec) -> list[tuple[str, str, str]]:
+        """The cross-checks of the spec against the rest of a validated case (the lines it
+        names, the files it reads, ...): (path, message, fix) of each problem, reported by the
+        case loader with all the others (:mod:`slidesim.case.check_triggers`). The section's
+        line names are known (``case.line_roles``); its geometry ``case.cross_section`` may
+        be None (the section failed its own checks). None by default."""
+        return []
 
     def install(self, case, spec, sim, start_time: float, installed: InstalledTriggers) -> Any:
         """Add the trigger to ``sim`` (time origin ``start_time``, s) and fill what it provides
@@ -112,3 +125,10 @@ class Trigger:
     def longest_step(self, case, spec) -> float | None:
         """The longest time step (s) the trigger allows an adaptive run; None: no bound."""
         return None
+
+    def output_masks(self, installed, sim) -> dict[str, np.ndarray]:
+        """The per-disk masks the trigger adds to the run's outputs, for the current disks of
+        ``sim``: mask name (one of :data:`slidesim.io.result_layout.OUTPUT_MASKS`) → (n,) bool;
+        ``installed`` is what :meth:`install` returned. The run ORs the masks of every trigger
+        by name; a mask no trigger gives is all False. None by default."""
+        return {}

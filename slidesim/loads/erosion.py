@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from slidesim.errors import InputError
+from slidesim.errors import InputError, did_you_mean
 from slidesim.loads.base import Trigger
 
 
@@ -127,6 +127,17 @@ class ErosionTrigger(Trigger):
 
     name = "erosion"
 
+    def check(self, case, spec):
+        """The window's line exists, and (with the section's geometry) sweeps some domain."""
+        lines = case.line_roles
+        if spec.line not in lines:
+            return [("triggers.erosion.line", f"unknown name '{spec.line}' in "
+                     f"triggers.erosion.line; known lines: {', '.join(lines) or '(none)'}",
+                     f"use a line of the section{did_you_mean(spec.line, list(lines))}")]
+        if case.cross_section is None:
+            return []
+        return _reach_problems(case, spec)
+
     def install(self, case, spec, sim, start_time, installed):
         window = ErosionWindow.from_case(case, thickness=case_thickness(case),
                                          start_time=start_time)
@@ -137,3 +148,26 @@ class ErosionTrigger(Trigger):
         pts = np.asarray(case.cross_section.line(spec.line).points, float)
         length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
         return max(0.0, length - spec.start_m) / spec.speed_m_s
+
+
+def _reach_problems(case, spec) -> list[tuple[str, str, str]]:
+    """The erosion window must sweep some granular domain, or it would remove nothing."""
+    import shapely
+    from shapely import ops
+
+    section = case.cross_section
+    line = shapely.LineString(section.line(spec.line).points)
+    if spec.start_m >= line.length:
+        return [("triggers.erosion.start_m", f"{spec.start_m:g} m is beyond the end of line "
+                 f"'{spec.line}' ({line.length:.6g} m long): the window would remove nothing",
+                 f"give start_m < {line.length:.6g} m")]
+    thickness = case_thickness(case)  # the band the run's window erodes
+    swept = shapely.buffer(ops.substring(line, spec.start_m, line.length), thickness,
+                           single_sided=True)
+    domains = shapely.union_all([d.polygon for d in section.domains])
+    if shapely.intersection(swept, domains).area <= 1e-3 * thickness**2:  # slivers along an edge
+        return [("triggers.erosion", f"the window along '{spec.line}' from {spec.start_m:g} m "
+                 f"sweeps no domain (it removes disks within {thickness:g} m on the line's left "
+                 "side): it would remove nothing", "choose a line the domains rest on, or a "
+                 "start_m before the grains")]
+    return []

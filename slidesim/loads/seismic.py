@@ -115,6 +115,21 @@ class SeismicTrigger(Trigger):
 
     name = "seismic"
 
+    def check(self, case, spec):
+        """The accelerogram exists and :func:`read_accelerogram` (the run's parser) reads it,
+        so that what check accepts, run reads."""
+        path = case.path_of(spec.accelerogram)
+        if not path.is_file():
+            return [("triggers.seismic.accelerogram", f"file not found: {path}",
+                     "give a CSV (t, a_x, a_y) relative to the case file")]
+        try:
+            read_accelerogram(path)
+        except InputError as exc:
+            return [("triggers.seismic.accelerogram", str(exc),
+                     "give rows of three numbers t (s), a_x, a_y (m/s²), times increasing; "
+                     "separators , ; or blanks")]
+        return []
+
     def install(self, case, spec, sim, start_time, installed):
         load = SeismicLoad.from_case(case, start_time=start_time)
         sim.add_load(load)

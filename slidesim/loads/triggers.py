@@ -8,6 +8,7 @@ summed in it). A new trigger: its spec in :mod:`slidesim.case.triggers`, its mod
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Any
 
 from slidesim.loads.base import InstalledTriggers, Trigger
@@ -37,8 +38,19 @@ def install(case, sim, start_time: float) -> InstalledTriggers:
     """Install every trigger ``case`` uses on ``sim``, time origin ``start_time`` (s)."""
     installed = InstalledTriggers()
     for trigger, spec in active(case):
-        installed.objects[trigger.name] = trigger.install(case, spec, sim, start_time, installed)
+        obj = trigger.install(case, spec, sim, start_time, installed)
+        installed.objects[trigger.name] = obj
+        installed.masks.append(partial(trigger.output_masks, obj))
     return installed
+
+
+def check(case) -> list[tuple[str, str, str]]:
+    """(path, message, fix) of every problem the triggers ``case`` uses find in it
+    (:meth:`~slidesim.loads.base.Trigger.check`), in registry order."""
+    problems = []
+    for trigger, spec in active(case):
+        problems.extend(trigger.check(case, spec))
+    return problems
 
 
 def end_time(case) -> float:

@@ -44,7 +44,8 @@ def install_triggers(case, sim) -> dict:
     The triggers are those of the registry :data:`slidesim.loads.triggers.TRIGGERS` that the
     case uses, in its order. Returns {"water": the water-table load or None, "strengths":
     [LineStrength], "hooks": [callables the run loop calls before each step (the erosion
-    window)], "triggers": {name: installed object}}.
+    window)], "masks": [sources of output masks, each trigger's], "triggers": {name: installed
+    object}}.
     """
     from slidesim.loads import triggers
     from slidesim.loads.line_strength import LineStrength
@@ -53,11 +54,12 @@ def install_triggers(case, sim) -> dict:
     strengths = [strength.attach(sim) for strength in LineStrength.from_case(case, start_time=start)]
     installed = triggers.install(case, sim, start)
     return {"water": installed.water, "strengths": strengths, "hooks": installed.hooks,
-            "triggers": installed.objects}
+            "masks": installed.masks, "triggers": installed.objects}
 
 
 def _weakened_function(sim):
-    """Per-disk weakened mask from the line-strength contact modifiers (OR over them)."""
+    """Per-disk weakened mask from the line-strength contact modifiers (OR over them); None
+    without any."""
     getters = []
     for m in sim.contact_modifiers:
         w = getattr(m, "weakened", None)
@@ -76,6 +78,15 @@ def _weakened_function(sim):
         return mask
 
     return weakened
+
+
+def _output_masks(trigger_masks: list, weakened) -> list:
+    """The sources of a case's output masks: its triggers', then the line strengths' weakened
+    disks (``weakened``: :func:`_weakened_function`, or None)."""
+    sources = list(trigger_masks)
+    if weakened is not None:
+        sources.append(lambda s: {"weakened": weakened(s)})
+    return sources
 
 
 def case_identity(case) -> str:
@@ -126,7 +137,8 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
     scene = RunScene(
         sim=sim, settings=settings_from_case(case, checkpoint_every), lines=lines,
         domain_names=list(case.domain_materials), water=water, pore_pressure=pore_pressure,
-        weakened=_weakened_function(sim), hooks=list(triggers["hooks"]),
+        masks=_output_masks(triggers["masks"], _weakened_function(sim)),
+        hooks=list(triggers["hooks"]),
         case_text=case.source_text,
         case_path=str(case.source_path or ""), le_critical_height_m=le, le_inputs=le_inputs,
         line_friction={n: d["mu_s"] for n, d in resolved_lines.items()},

@@ -24,18 +24,6 @@ UNRELAXED_SUFFIX = "_unrelaxed"
 (``run.preparation.relaxation.allow_unrelaxed: true``), e.g. ``equilibrium_unrelaxed``."""
 
 
-def _masks(scene: RunScene):
-    sim = scene.sim
-    n = sim.disks.n
-    # "submerged" in the outputs: below the table *and* carrying buoyancy (not switched off
-    # past D_c), as the output registry says
-    submerged = (np.asarray(scene.water.active(sim), bool) if scene.water is not None
-                 else np.zeros(n, bool))
-    weakened = (np.asarray(scene.weakened(sim), bool) if scene.weakened is not None
-                else np.zeros(n, bool))
-    return submerged, weakened
-
-
 # ------------------------------------------------------------------------------------ the loop
 def run_scene(scene: RunScene, out_dir: str | Path, resume: bool = False,
               until: float | None = None, vtk: bool = True, progress: bool = True,
@@ -75,8 +63,7 @@ def _run_claimed(scene: RunScene, out: Path, saved: dict | None, until: float | 
         recorder.capture_static(sim)
         t0, wall_before, next_frame, steps_done = sim.t, 0.0, 1, 0
         sim.nonconverged_steps = 0
-        submerged, weakened = _masks(scene)
-        recorder.record_frame(scene, 0.0, submerged, weakened)
+        recorder.record_frame(scene, 0.0, scene.output_masks())
 
     def t_rel() -> float:
         return sim.t - t0
@@ -102,10 +89,10 @@ def _run_claimed(scene: RunScene, out: Path, saved: dict | None, until: float | 
                     hook(sim)
                 stats = sim.step()
                 steps_done += 1
-                submerged, weakened = _masks(scene)
-                recorder.record_step(scene, stats, t_rel(), submerged, weakened)
+                masks = scene.output_masks()
+                recorder.record_step(scene, stats, t_rel(), masks)
                 if t_rel() >= next_frame * settings.output_interval_s - 0.5 * sim.dt:
-                    recorder.record_frame(scene, t_rel(), submerged, weakened)
+                    recorder.record_frame(scene, t_rel(), masks)
                     next_frame += 1
                 if settings.checkpoint_every and steps_done % settings.checkpoint_every == 0:
                     write_checkpoint(wall_before + time.perf_counter() - wall_start)
@@ -134,8 +121,7 @@ def _run_claimed(scene: RunScene, out: Path, saved: dict | None, until: float | 
     if error is None:
         write_checkpoint(wall)  # before the closing frame, so a resumed run records the same frames
     if recorder.frames["time"][-1] < t_rel() - 0.5 * sim.dt:
-        submerged, weakened = _masks(scene)
-        recorder.record_frame(scene, t_rel(), submerged, weakened)
+        recorder.record_frame(scene, t_rel(), scene.output_masks())
     if scene.preparation.get("relaxed") is False and status != "diverged":
         status += UNRELAXED_SUFFIX
     if error is None:

@@ -15,6 +15,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from slidesim.io.result_layout import OUTPUT_MASKS
+
 if TYPE_CHECKING:
     from slidesim.run import RunScene
 
@@ -65,7 +67,13 @@ class Recorder:
 
     STEP_KEYS = ("time", "water_level", "kinetic_energy", "max_velocity", "mean_velocity",
                  "sweeps", "residual", "converged", "max_overlap", "n_contacts", "n_bonds",
-                 "n_submerged", "n_weakened", "work_gravity", "work_loads", "work_contacts")
+                 *(f"n_{name}" for name in OUTPUT_MASKS), "work_gravity", "work_loads",
+                 "work_contacts")
+    COUNT_KEYS = ("sweeps", "n_contacts", "n_bonds", *(f"n_{name}" for name in OUTPUT_MASKS))
+    """The integer series (int32 in result.h5)."""
+    FRAME_ARRAYS = ("time", "position", "rotation", "velocity", "spin", "displacement",
+                    *OUTPUT_MASKS, "water_level")
+    """The frames kept as one array of all frames (the contacts are concatenated)."""
 
     def __init__(self, n_disks: int, line_names: list[str]):
         self.n0 = n_disks
@@ -75,10 +83,8 @@ class Recorder:
             name: {"normal_effective": [], "tangential": [], "pore_pressure": [], "force": []}
             for name in line_names}
         self.frames: dict[str, list] = {k: [] for k in (
-            "time", "position", "rotation", "velocity", "spin", "displacement", "submerged",
-            "weakened", "water_level", "water_table", "contact_disk", "contact_other",
-            "contact_end", "contact_normal_force", "contact_tangential_force",
-            "contact_bonded")}
+            *self.FRAME_ARRAYS, "water_table", "contact_disk", "contact_other", "contact_end",
+            "contact_normal_force", "contact_tangential_force", "contact_bonded")}
         self.events: dict[str, list] = {k: [] for k in EVENT_KEYS}
         self.disk_id = np.arange(n_disks)
         self.static: dict[str, np.ndarray] = {}
@@ -156,7 +162,9 @@ class Recorder:
         out[self.disk_id] = values
         return out
 
-    def record_step(self, scene: RunScene, stats, t_rel: float, submerged, weakened) -> None:
+    def record_step(self, scene: RunScene, stats, t_rel: float,
+                    masks: dict[str, np.ndarray]) -> None:
+        """Append the step's row of the series; ``masks``: :meth:`RunScene.output_masks`."""
         sim = scene.sim
         speed = np.sqrt(np.einsum("ij,ij->i", sim.disks.v, sim.disks.v))
         row = self.steps
@@ -171,8 +179,8 @@ class Recorder:
         row["max_overlap"].append(stats.max_overlap)
         row["n_contacts"].append(stats.n_contacts)
         row["n_bonds"].append(stats.n_bonds)
-        row["n_submerged"].append(int(np.count_nonzero(submerged)))
-        row["n_weakened"].append(int(np.count_nonzero(weakened)))
+        for name in OUTPUT_MASKS:
+            row[f"n_{name}"].append(int(np.count_nonzero(masks[name])))
         row["work_gravity"].append(float(sim.load_work.get("Gravity", 0.0)))
         row["work_loads"].append(stats.load_work)
         row["work_contacts"].append(stats.contact_work)
@@ -186,7 +194,8 @@ class Recorder:
             d["pore_pressure"].append(float(pore))
             d["force"].append(np.asarray(res.force, float).copy())
 
-    def record_frame(self, scene: RunScene, t_rel: float, submerged, weakened) -> None:
+    def record_frame(self, scene: RunScene, t_rel: float, masks: dict[str, np.ndarray]) -> None:
+        """Append an output frame; ``masks``: :meth:`RunScene.output_masks`."""
         from slidesim.state import DISK_DISK
 
         sim = scene.sim
@@ -198,8 +207,8 @@ class Recorder:
         fr["velocity"].append(self._full(disks.v))
         fr["spin"].append(self._full(disks.omega))
         fr["displacement"].append(self._full(sim.displacement()))
-        fr["submerged"].append(self._full(np.asarray(submerged, np.uint8), fill=0))
-        fr["weakened"].append(self._full(np.asarray(weakened, np.uint8), fill=0))
+        for name in OUTPUT_MASKS:
+            fr[name].append(self._full(np.asarray(masks[name], np.uint8), fill=0))
         fr["water_level"].append(scene.water_level())
         fr["water_table"].append(water_surface(scene.water, sim.t, _x_range(scene)))
         c = sim.contacts
@@ -223,16 +232,14 @@ class Recorder:
     def datasets(self, scene: RunScene) -> dict[str, np.ndarray]:
         out: dict[str, np.ndarray] = {}
         for k, v in self.steps.items():
-            dtype = bool if k == "converged" else (np.int32 if k in (
-                "sweeps", "n_contacts", "n_bonds", "n_submerged", "n_weakened") else float)
+            dtype = bool if k == "converged" else (np.int32 if k in self.COUNT_KEYS else float)
             out[f"series/{k}"] = np.asarray(v, dtype)
         for name, d in self.lines.items():
             for k, v in d.items():
                 out[f"series/lines/{name}/{k}"] = (np.asarray(v, float).reshape(-1, 2)
                                                    if k == "force" else np.asarray(v, float))
         fr = self.frames
-        for k in ("time", "position", "rotation", "velocity", "spin", "displacement",
-                  "submerged", "weakened", "water_level"):
+        for k in self.FRAME_ARRAYS:
             out[f"frames/{k}"] = np.asarray(fr[k])
         out["frames/water_table"] = np.asarray(fr["water_table"], float).reshape(
             len(fr["time"]), -1, 2)

@@ -10,6 +10,7 @@ from typing import Any, Callable
 import numpy as np
 
 from slidesim.errors import InputError
+from slidesim.io.result_layout import OUTPUT_MASKS
 
 
 @dataclass
@@ -34,11 +35,14 @@ class RunScene:
     """A prepared simulation and what the outputs need to describe it.
 
     sim: the relaxed, bonded Simulation with its loads (the triggers) installed and its reference
-    marked; water: the water-table load or None (needs ``level(t)``, ``active(sim)``);
-    pore_pressure: ``(sim, name) → U`` N, the pore-pressure resultant on a line, or None (0);
-    the effective normal and tangential resultants are the contact resultants
-    (``sim.line_resultant``); weakened: ``sim → (n,) bool`` or
-    None; lines: name → (role, (k, 2) points); domain_names: names of the disk groups in order.
+    marked; water: the water-table load or None (needs ``level(t)`` and ``geometry``: the
+    recorded water level and surface); pore_pressure: ``(sim, name) → U`` N, the pore-pressure
+    resultant on a line, or None (0); the effective normal and tangential resultants are the
+    contact resultants (``sim.line_resultant``); masks: callables ``sim → {mask name: (n,)
+    bool}``, the sources of the per-disk output masks
+    (:data:`slidesim.io.result_layout.OUTPUT_MASKS`; a case's scene: its triggers'
+    :meth:`~slidesim.loads.base.Trigger.output_masks` and its line strengths' weakened disks);
+    lines: name → (role, (k, 2) points); domain_names: names of the disk groups in order.
     """
 
     sim: Any
@@ -47,12 +51,12 @@ class RunScene:
     domain_names: list[str]
     water: Any = None
     pore_pressure: Callable | None = None
-    weakened: Callable | None = None
     case_text: str = ""
     case_path: str = ""
     le_critical_height_m: float | None = None
     le_inputs: tuple | None = None    # (SlabGeometry, Strengths, DEM solid fraction)
     hooks: list = field(default_factory=list)
+    masks: list[Callable] = field(default_factory=list)
     line_friction: dict[str, float] = field(default_factory=dict)
     preparation: dict[str, Any] = field(default_factory=dict)
     rebuild_id: str = ""
@@ -62,6 +66,20 @@ class RunScene:
         """What a checkpoint of this scene must match to be resumed: the prepared scene
         (``rebuild_id``) and the case's content (:func:`case_identity`)."""
         return {"scene": self.rebuild_id, "case": self.case_identity}
+
+    def output_masks(self) -> dict[str, np.ndarray]:
+        """(n,) bool for each of :data:`~slidesim.io.result_layout.OUTPUT_MASKS`, the current
+        disks: what the sources in ``masks`` give, OR-ed by name (False where none names it)."""
+        n = self.sim.disks.n
+        out = {name: np.zeros(n, bool) for name in OUTPUT_MASKS}
+        for source in self.masks:
+            for name, mask in source(self.sim).items():
+                if name not in out:
+                    raise KeyError(f"output mask {name!r} is not in io.result_layout."
+                                   f"OUTPUT_MASKS {OUTPUT_MASKS}: add it there, with its fields "
+                                   f"frames/{name} and series/n_{name}")
+                out[name] |= np.asarray(mask, bool)
+        return out
 
     def water_level(self) -> float:
         """Height of the water table now, m (0 without one)."""

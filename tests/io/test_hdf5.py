@@ -45,6 +45,15 @@ def test_every_registered_field_is_written(tiny_result, spec):
     assert spec.units and spec.description.endswith(".")
 
 
+def test_every_output_mask_has_its_frames_and_its_count():
+    from slidesim.io.result_layout import OUTPUT_MASKS
+
+    shapes = {spec.path: spec.shape for spec in FIELDS}
+    for name in OUTPUT_MASKS:
+        assert shapes.get(f"frames/{name}") == "(f, n)", name
+        assert shapes.get(f"series/n_{name}") == "(s,)", name
+
+
 def test_root_attributes(tiny_result):
     _, root = _datasets(tiny_result.result_path)
     for key in ROOT_ATTRS:

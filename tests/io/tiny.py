@@ -9,6 +9,7 @@ runs it through :func:`slidesim.run.run_scene` (used by the subprocess resume te
 from __future__ import annotations
 
 import sys
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -19,7 +20,8 @@ DIP_DEG = 25.0
 def tiny_scene(duration: float = 1.2, checkpoint_every: int = 100, dt: float = 2e-3,
                water: bool = True):
     from slidesim.loads.line_strength import LineStrength
-    from slidesim.loads.water_table import PlaneTable, TableSchedule, WaterTable
+    from slidesim.loads.water_table import (PlaneTable, TableSchedule, WaterTable,
+                                            WaterTableTrigger)
     from slidesim.run import RunScene, RunSettings
     from slidesim.simulation import Simulation, SolverSettings
 
@@ -69,7 +71,9 @@ def tiny_scene(duration: float = 1.2, checkpoint_every: int = 100, dt: float = 2
                            stop_max_velocity_m_s=1e-3, output_interval_s=0.1,
                            trigger_end_s=0.5, checkpoint_every=checkpoint_every)
     return RunScene(sim=sim, settings=settings, lines=lines, domain_names=["L1", "L2"],
-                    water=table, pore_pressure=pore_pressure if water else None, weakened=strength.weakened,
+                    water=table, pore_pressure=pore_pressure if water else None,
+                    masks=[lambda s: {"weakened": strength.weakened(s)}]
+                    + ([partial(WaterTableTrigger().output_masks, table)] if water else []),
                     case_text="# tiny test scene\n", line_friction={"SR": 0.25},
                     rebuild_id="tiny-v1")
 

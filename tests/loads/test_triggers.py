@@ -31,6 +31,29 @@ def test_end_time_and_longest_step_come_from_the_active_triggers():
     assert triggers.longest_step(case, 1e-3, 2e-2) == 2e-2      # the water table sets no bound
 
 
+def test_a_registered_trigger_checks_its_spec_with_the_rest_of_the_case(monkeypatch):
+    """The case loader asks every trigger the case uses for its problems (the case layer
+    names no trigger) and reports them with the others, path and fix included."""
+    from slidesim.case import CaseError
+
+    class Picky(Trigger):
+        name = "picky"
+
+        def spec(self, case):
+            return SimpleNamespace(line="NOPE")
+
+        def check(self, case, spec):
+            assert case.cross_section is not None and "SR" in case.line_roles
+            return [("triggers.picky.line", f"unknown line {spec.line!r}", "use SR")]
+
+    monkeypatch.setitem(triggers.TRIGGERS, "picky", Picky())
+    with pytest.raises(CaseError) as raised:
+        load_case(TINY_CASE)
+    (problem,) = raised.value.problems
+    assert (problem.path, problem.message, problem.fix) == (
+        "triggers.picky.line", "unknown line 'NOPE'", "use SR")
+
+
 class Push:
     """A load: a constant force on every disk; counts its calls."""
 
@@ -45,7 +68,8 @@ class Push:
 
 class DummyTrigger(Trigger):
     """A test-only trigger: active in every case (the schema has no key for it), a load and a
-    hook, finished at 0.8 s, and a bound on adaptive steps."""
+    hook, finished at 0.8 s, a bound on adaptive steps and an output mask (every other disk
+    counts as weakened)."""
 
     name = "dummy"
 
@@ -73,9 +97,14 @@ class DummyTrigger(Trigger):
     def longest_step(self, case, spec):
         return 7e-3
 
+    def output_masks(self, installed, sim):
+        assert installed is self.loads[-1]  # what install returned
+        return {"weakened": np.arange(sim.disks.n) % 2 == 0}
+
 
 def test_a_registered_trigger_is_installed_and_run_by_the_same_loop(tmp_path, monkeypatch):
     pytest.importorskip("slidesim.scene.prepare")
+    from slidesim.io.hdf5 import read_result
     from slidesim.run import run_case, settings_from_case, time_step_control
 
     dummy = DummyTrigger()
@@ -90,6 +119,12 @@ def test_a_registered_trigger_is_installed_and_run_by_the_same_loop(tmp_path, mo
     result = run_case(case, tmp_path / "out", until=0.1, vtk=False, progress=False,
                       figures=False, cache_dir=tmp_path / "cache")
     assert result.status == "until"
+
     n_steps = result.summary["n_steps"]
     assert n_steps > 0 and dummy.hook_calls == n_steps  # the hook before every step
     assert len(dummy.loads) == 1 and dummy.loads[0].calls >= n_steps  # the load in every step
+    res = read_result(result.result_path)  # its mask in the outputs, OR-ed with the lines'
+    every_other = np.arange(len(res["disks/radius"])) % 2 == 0
+    assert np.all(res["frames/weakened"][:, every_other] == 1)
+    np.testing.assert_array_equal(res["frames/weakened"][0], every_other)  # none slipped yet
+    assert np.all(res["series/n_weakened"] >= every_other.sum())
