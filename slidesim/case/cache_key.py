@@ -73,6 +73,16 @@ def case_cache_key(case: Case, part: str = "relaxed") -> str:
 
 
 def canonical_sha256(content: Any) -> str:
-    """sha256 (hex) of the canonical JSON of ``content``: keys sorted, no spaces, ASCII."""
+    """sha256 (hex) of the canonical JSON of ``content``: keys sorted, no spaces, ASCII.
+
+    The order of the keys does not matter, their values do:
+
+    >>> canonical_sha256({"b": 1, "a": [0.5, "x"]}) == canonical_sha256({"a": [0.5, "x"], "b": 1})
+    True
+    >>> canonical_sha256({"a": 1}) == canonical_sha256({"a": 1.5})
+    False
+    >>> canonical_sha256({})[:12]  # sha256 of the two characters {}
+    '44136fa355b3'
+    """
     canonical = json.dumps(content, sort_keys=True, separators=(",", ":"), ensure_ascii=True)
     return hashlib.sha256(canonical.encode("ascii")).hexdigest()

@@ -55,7 +55,21 @@ def parse_case(
     source_text: str = "",
     source_path: str | Path | None = None,
 ) -> Case:
-    """Validate already-parsed case data (a dict); raise :class:`CaseError`."""
+    """Validate already-parsed case data (a dict); raise :class:`CaseError`.
+
+    Every problem is reported at once, each with its path and its fix:
+
+    >>> try:
+    ...     parse_case({"sectoin": {}, "solver": {"dt_s": 0}})
+    ... except CaseError as err:
+    ...     for problem in err.problems:
+    ...         print(problem.path, "|", problem.fix)  # doctest: +NORMALIZE_WHITESPACE
+    section | add 'section' (see docs/case-schema.md)
+    materials | add 'materials' (see docs/case-schema.md)
+    solver.dt_s | give the time step in seconds, e.g. 5e-4
+    sectoin | remove it or correct the spelling; known keys here: description, interactions,
+    lines, materials, run, section, solver, triggers; did you mean 'section'?
+    """
     if not isinstance(data, dict):
         raise CaseError(
             [Problem("(top level)", f"expected a mapping of sections, got {type(data).__name__}",

@@ -17,7 +17,11 @@ from slidesim.errors import did_you_mean as _closest
 
 @dataclass(frozen=True)
 class Problem:
-    """One validation problem: where, what, and how to fix it."""
+    """One validation problem: where, what, and how to fix it.
+
+    >>> print(Problem("solver.dt_s", "must be > 0.0, got 0", "give the time step in seconds"))
+    solver.dt_s: must be > 0.0, got 0 (fix: give the time step in seconds)
+    """
 
     path: str
     message: str
@@ -28,7 +32,17 @@ class Problem:
 
 
 class CaseError(ValueError):
-    """A case file is invalid; ``str()`` lists every problem, one per line."""
+    """A case file is invalid; ``str()`` lists every problem, one per line.
+
+    >>> error = CaseError([Problem("solver.dt_s", "must be > 0.0, got 0", "e.g. 5e-4"),
+    ...                    Problem("run", "no end", "give run.duration_s")], "slope.yaml")
+    >>> print(error)
+    2 problem(s) in case slope.yaml:
+      - solver.dt_s: must be > 0.0, got 0 (fix: e.g. 5e-4)
+      - run: no end (fix: give run.duration_s)
+    >>> error.as_dicts()[1]
+    {'path': 'run', 'message': 'no end', 'fix': 'give run.duration_s'}
+    """
 
     def __init__(self, problems: list[Problem], source: str | Path | None = None):
         self.problems = list(problems)
@@ -65,13 +79,24 @@ _DIMENSIONLESS = frozenset({"mu_s", "mu_r", "mu_0", "mu_c", "eps_n", "eps_t", "d
 
 
 def _unit_of(key: str) -> str:
-    """The unit a key's suffix names ("" for a dimensionless or unitless key such as mu_s)."""
+    """The unit a key's suffix names ("" for a dimensionless or unitless key such as mu_s).
+
+    >>> [_unit_of(key) for key in ("dt_s", "d_c_m", "sigma_a_n_m", "density_kg_m3", "mu_s")]
+    ['seconds', 'metres', 'N/m', 'kg/m³', '']
+    """
     if key in _DIMENSIONLESS:
         return ""
     return next((unit for suffix, unit in _UNIT_SUFFIXES if key.endswith(suffix)), "")
 
 
 def _fmt_path(loc: tuple[Any, ...]) -> str:
+    """A pydantic error location as a case-file path.
+
+    >>> _fmt_path(("section", "domains", 0, "material"))
+    'section.domains[0].material'
+    >>> _fmt_path(())
+    '(top level)'
+    """
     out = ""
     for part in loc:
         if isinstance(part, int):
