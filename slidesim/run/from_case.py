@@ -1,5 +1,6 @@
 """A run's scene from a case: the prepared (cached) relaxed scene, the line strengths and the
-registered triggers installed, the run settings, the limit-equilibrium comparison."""
+registered triggers installed, the run settings, the limit-equilibrium estimate
+(:func:`slidesim.report.le_comparison.scene_estimate`)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,6 @@ import numpy as np
 from slidesim.case.cache_key import canonical_sha256
 from slidesim.errors import RelaxationFailedError
 from slidesim.run.scene import RunScene, RunSettings
-from slidesim.run_summary import _solid_fraction
 
 log = logging.getLogger("slidesim.run")
 
@@ -44,7 +44,8 @@ def install_triggers(case, sim) -> dict:
     The triggers are those of the registry :data:`slidesim.loads.triggers.TRIGGERS` that the
     case uses, in its order. Returns {"water": the water-table load or None, "strengths":
     [LineStrength], "hooks": [callables the run loop calls before each step (the erosion
-    window)], "triggers": {name: installed object}}.
+    window)], "masks": [sources of output masks, each trigger's], "triggers": {name: installed
+    object}}.
     """
     from slidesim.loads import triggers
     from slidesim.loads.line_strength import LineStrength
@@ -53,11 +54,12 @@ def install_triggers(case, sim) -> dict:
     strengths = [strength.attach(sim) for strength in LineStrength.from_case(case, start_time=start)]
     installed = triggers.install(case, sim, start)
     return {"water": installed.water, "strengths": strengths, "hooks": installed.hooks,
-            "triggers": installed.objects}
+            "masks": installed.masks, "triggers": installed.objects}
 
 
 def _weakened_function(sim):
-    """Per-disk weakened mask from the line-strength contact modifiers (OR over them)."""
+    """Per-disk weakened mask from the line-strength contact modifiers (OR over them); None
+    without any."""
     getters = []
     for m in sim.contact_modifiers:
         w = getattr(m, "weakened", None)
@@ -78,6 +80,15 @@ def _weakened_function(sim):
     return weakened
 
 
+def _output_masks(trigger_masks: list, weakened) -> list:
+    """The sources of a case's output masks: its triggers', then the line strengths' weakened
+    disks (``weakened``: :func:`_weakened_function`, or None)."""
+    sources = list(trigger_masks)
+    if weakened is not None:
+        sources.append(lambda s: {"weakened": weakened(s)})
+    return sources
+
+
 def case_identity(case) -> str:
     """sha256 of what the case says, not of how its file is written: the canonical JSON of the
     validated case (every field, defaults filled in, paths as written). A checkpoint carries it,
@@ -90,7 +101,6 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
                     checkpoint_every: int | None = None) -> RunScene:
     """Prepare (or load the cached) relaxed scene of ``case`` and install its triggers."""
     from slidesim.scene.prepare import prepare
-
     from slidesim.scene.relax import RelaxationWarning
 
     allow_unrelaxed = bool(case.run.preparation.relaxation.allow_unrelaxed)
@@ -116,26 +126,9 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
             points = np.vstack([s.segments.a[sel], s.segments.b[sel][-1:]])
             return _w.pore_pressure_resultant(points, s.t)
 
-    le = None
-    le_error = None
-    le_inputs = None
-    from slidesim.limit_equilibrium import NotApplicable
+    from slidesim.report.le_comparison import scene_estimate  # shapely, scipy: when run
 
-    try:
-        from slidesim.limit_equilibrium import SlabGeometry, Strengths, critical_water_height
-
-        if case.triggers.water_table is not None:
-            le_inputs = (SlabGeometry.from_case(case), Strengths.from_case(case),
-                         _solid_fraction(sim, case))
-            le_result = critical_water_height(*le_inputs[:2])
-            le = None if le_result.height is None else float(le_result.height)
-            if le is None:
-                le_error = (f"no root of FS(h_w) = 1 on [0, {le_result.h_max:g}] m: FS dry "
-                            f"{le_result.fs_dry:.3g}, at h_max {le_result.fs_max_height:.3g}")
-    except NotApplicable as exc:  # another geometry: no number rather than a wrong one
-        le_error = f"not applicable: {exc}"
-    except Exception as exc:  # the LE estimate is a comparison, never a reason to fail the run
-        le_error = f"{type(exc).__name__}: {exc}"
+    le, le_error, le_inputs = scene_estimate(case, sim)
     resolved_lines = case.resolved_lines()
     cs = case.cross_section
     lines = {name: (role, np.asarray(cs.line(name).points, float))
@@ -144,7 +137,8 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
     scene = RunScene(
         sim=sim, settings=settings_from_case(case, checkpoint_every), lines=lines,
         domain_names=list(case.domain_materials), water=water, pore_pressure=pore_pressure,
-        weakened=_weakened_function(sim), hooks=list(triggers["hooks"]),
+        masks=_output_masks(triggers["masks"], _weakened_function(sim)),
+        hooks=list(triggers["hooks"]),
         case_text=case.source_text,
         case_path=str(case.source_path or ""), le_critical_height_m=le, le_inputs=le_inputs,
         line_friction={n: d["mu_s"] for n, d in resolved_lines.items()},
@@ -166,9 +160,8 @@ def time_step_control(case):
     spec = case.solver.adaptive
     if spec is None:
         return None
-    from slidesim.time_step import AdaptiveTimeStep
-
     from slidesim.loads import triggers
+    from slidesim.time_step import AdaptiveTimeStep
 
     dt_max = triggers.longest_step(case, case.solver.dt_s, spec.dt_max_s)
     return AdaptiveTimeStep(case.solver.dt_s, dt_max, spec.displacement_fraction)

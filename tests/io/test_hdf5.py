@@ -45,6 +45,15 @@ def test_every_registered_field_is_written(tiny_result, spec):
     assert spec.units and spec.description.endswith(".")
 
 
+def test_every_output_mask_has_its_frames_and_its_count():
+    from slidesim.io.result_layout import OUTPUT_MASKS
+
+    shapes = {spec.path: spec.shape for spec in FIELDS}
+    for name in OUTPUT_MASKS:
+        assert shapes.get(f"frames/{name}") == "(f, n)", name
+        assert shapes.get(f"series/n_{name}") == "(s,)", name
+
+
 def test_root_attributes(tiny_result):
     _, root = _datasets(tiny_result.result_path)
     for key in ROOT_ATTRS:
@@ -91,11 +100,11 @@ def test_not_a_result_file(tmp_path):
 
 def test_docs_outputs_is_generated_from_the_registry():
     doc = (ROOT / "docs" / "outputs.md").read_text(encoding="utf-8")
-    from slidesim.run_summary import outputs_markdown
+    from slidesim.report.summary_keys import outputs_markdown
 
     assert doc == outputs_markdown(), (
         "docs/outputs.md is out of date: regenerate with "
-        "`python -m slidesim.run_summary > docs/outputs.md`")
+        "`python -m slidesim.report.summary_keys > docs/outputs.md`")
 
 
 @pytest.mark.parametrize("n", [10, 5000], ids=["contiguous", "compressed"])
