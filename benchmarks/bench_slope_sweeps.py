@@ -13,7 +13,7 @@ load is still unbalanced; the slab then creeps. The tolerance cannot tell (the m
 already small), a floor of sweeps can.
 
 Run: ``python benchmarks/bench_slope_sweeps.py [CASE] --min-sweeps 2 40 [--tolerance T]
-[--convergence MEASURE]``
+[--convergence MEASURE] [--relative-tolerance R] [--max-sweeps M]``
 (≈ 2–7 min of CPU per value for medium.yaml). Nothing is cached.
 """
 
@@ -29,14 +29,23 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def one(case_path: Path, min_sweeps: int, tolerance: float | None,
-        convergence: str | None = None) -> dict:
+        convergence: str | None = None, relative_tolerance: float | None = None,
+        max_sweeps: int | None = None) -> dict:
     case = load_case(case_path)
-    solver = {"min_sweeps": min_sweeps, "max_sweeps": max(case.solver.max_sweeps, min_sweeps)}
-    if tolerance is not None:
-        solver["tolerance"] = tolerance
-    if convergence is not None:
+    solver = case.solver.model_dump(exclude_unset=True)
+    solver["min_sweeps"] = min_sweeps
+    if convergence is not None:  # a new measure: its own defaults, unless given below
+        solver = {k: v for k, v in solver.items()
+                  if k not in ("tolerance", "relative_tolerance", "max_sweeps")}
         solver["convergence"] = convergence
-    case = case.model_copy(update={"solver": case.solver.model_copy(update=solver)})
+    for key, value in (("tolerance", tolerance), ("relative_tolerance", relative_tolerance),
+                       ("max_sweeps", max_sweeps)):
+        if value is not None:
+            solver[key] = value
+    spec = type(case.solver).model_validate(solver)  # the case files' defaults and checks
+    if spec.max_sweeps < min_sweeps:
+        spec = type(case.solver).model_validate({**solver, "max_sweeps": min_sweeps})
+    case = case.model_copy(update={"solver": spec})
     cpu = time.process_time()
     scene = prepare(case, use_cache=False)
     cpu = time.process_time() - cpu
@@ -46,6 +55,8 @@ def one(case_path: Path, min_sweeps: int, tolerance: float | None,
         "min_sweeps": min_sweeps,
         "tolerance": case.solver.tolerance,
         "convergence": case.solver.convergence,
+        "relative_tolerance": case.solver.relative_tolerance,
+        "max_sweeps": case.solver.max_sweeps,
         "cpu_s": round(cpu, 1),
         "stalled_at_mu_s": rel.cemented_at_mu_s,
         "mobilisation": rel.mobilisation.get("equilibrate", rel.mobilisation.get("settle")),
@@ -66,11 +77,15 @@ def main():
                         help="solver tolerance (in m/s with --convergence max_velocity_change)")
     parser.add_argument("--convergence", default=None,
                         help="solver convergence measure (default: the case's)")
+    parser.add_argument("--relative-tolerance", type=float, default=None,
+                        help="solver relative_tolerance (velocity measures)")
+    parser.add_argument("--max-sweeps", type=int, default=None, help="solver max_sweeps")
     parser.add_argument("--json", type=Path, default=None, help="write the rows here too")
     args = parser.parse_args()
     rows = []
     for k in args.min_sweeps:
-        row = one(args.case, k, args.tolerance, args.convergence)
+        row = one(args.case, k, args.tolerance, args.convergence, args.relative_tolerance,
+                  args.max_sweeps)
         rows.append(row)
         mob = ", ".join(f"{n} {v:.3f}" for n, v in row["mobilisation"].items())
         stall = (", ".join(f"{n} {v:.4f}" for n, v in row["stalled_at_mu_s"].items())

@@ -58,6 +58,14 @@ VARIANTS = {
                             relative_tolerance=3e-4, min_sweeps=2, max_sweeps=1000),
     "rms1e-5_floor2": dict(measure="rms_velocity_change", tolerance=1e-5,
                            min_sweeps=2, max_sweeps=1000),
+    "max1e-5_rel1e-3": dict(measure="max_velocity_change", tolerance=1e-5,
+                            relative_tolerance=1e-3, min_sweeps=2, max_sweeps=1000),
+    "max1e-4_rel1e-3": dict(measure="max_velocity_change", tolerance=1e-4,
+                            relative_tolerance=1e-3, min_sweeps=2, max_sweeps=1000),
+    "max1e-4_rel1e-2": dict(measure="max_velocity_change", tolerance=1e-4,
+                            relative_tolerance=1e-2, min_sweeps=2, max_sweeps=1000),
+    "max1e-4_rel3e-3": dict(measure="max_velocity_change", tolerance=1e-4,
+                            relative_tolerance=3e-3, min_sweeps=2, max_sweeps=1000),
     # the tight reference: 4x the case's floor of sweeps, a 10x tighter velocity measure than
     # any variant, and 5x the variants' cap
     "reference": dict(measure="rms_velocity_change", tolerance=1e-6,
@@ -68,11 +76,11 @@ FIGURES = ("critical_water_height_m", "max_velocity_mps", "max_mean_velocity_mps
            "runout_front_m", "runout_com_m")
 
 
-def base_checkpoint(out: Path, start: float) -> Path:
+def base_checkpoint(out: Path, start: float, case: Path = CASE) -> Path:
     """The case run with its own settings to ``start`` s (reused if present)."""
     base = out / "base"
     if not (base / "checkpoint.npz").exists():
-        scene = scene_from_case(load_case(CASE), progress=False)
+        scene = scene_from_case(load_case(case), progress=False)
         run_scene(scene, base, until=start, vtk=False, progress=False, figures=False,
                   overwrite=True)
     return base
@@ -94,12 +102,12 @@ class Kick:
 
 
 def run_variant(out: Path, base: Path, name: str, settings: dict, end: float | None,
-                member: int = 0) -> dict:
+                member: int = 0, case: Path = CASE) -> dict:
     folder = out / (name if member == 0 else f"{name}.m{member}")
     if folder.exists():
         shutil.rmtree(folder)
     shutil.copytree(base, folder)
-    scene = scene_from_case(load_case(CASE), progress=False)
+    scene = scene_from_case(load_case(case), progress=False)
     scene.sim.solver = dataclasses.replace(scene.sim.solver, **settings)
     if member:
         scene.hooks.append(Kick(member))
@@ -168,6 +176,9 @@ def ensemble_table(rows: list[dict]) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("out", type=Path)
+    parser.add_argument("--case", type=Path, default=CASE,
+                        help="the case (default quick.yaml; a study's rows must share the "
+                        "case file that wrote its base checkpoint)")
     parser.add_argument("--start", type=float, default=40.0)
     parser.add_argument("--end", type=float, default=70.0)
     parser.add_argument("--only", default="")
@@ -184,11 +195,12 @@ def main() -> None:
         print(ensemble_table(rows))
         return
     args.out.mkdir(parents=True, exist_ok=True)
-    base = base_checkpoint(args.out, args.start)
+    base = base_checkpoint(args.out, args.start, args.case)
     names = [n for n in args.only.split(",") if n] or list(VARIANTS)
     for name in names:
         for member in (int(m) for m in args.members.split(",")):
-            row = run_variant(args.out, base, name, VARIANTS[name], args.end, member)
+            row = run_variant(args.out, base, name, VARIANTS[name], args.end, member,
+                              args.case)
             row["start_s"], row["end_s"] = args.start, args.end
             with open(args.out / "study.jsonl", "a") as f:
                 f.write(json.dumps(row) + "\n")
