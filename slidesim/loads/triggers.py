@@ -14,7 +14,7 @@ from typing import Any
 from slidesim.loads.base import InstalledTriggers, Trigger
 from slidesim.loads.erosion import ErosionTrigger
 from slidesim.loads.seismic import SeismicTrigger
-from slidesim.loads.water_table import WaterTableTrigger
+from slidesim.loads.water_trigger import WaterTableTrigger
 
 TRIGGERS: dict[str, Trigger] = {trigger.name: trigger for trigger in (
     WaterTableTrigger(),

@@ -20,8 +20,8 @@ DIP_DEG = 25.0
 def tiny_scene(duration: float = 1.2, checkpoint_every: int = 100, dt: float = 2e-3,
                water: bool = True):
     from slidesim.loads.line_strength import LineStrength
-    from slidesim.loads.water_table import (PlaneTable, TableSchedule, WaterTable,
-                                            WaterTableTrigger)
+    from slidesim.loads.water_table import PlaneTable, TableSchedule, WaterTable
+    from slidesim.loads.water_trigger import WaterTableTrigger
     from slidesim.run import RunScene, RunSettings
     from slidesim.simulation import Simulation, SolverSettings
 
