@@ -58,7 +58,8 @@ def _renumber(i, j, kind, new_index):
 
 
 def remove_disks(sim, mask: np.ndarray) -> int:
-    """Remove disks (erosion), remapping bonds, warm-start impulses and index-based loads."""
+    """Remove disks (erosion), remapping bonds, warm-start impulses, index-based loads and the
+    removal listeners (:meth:`Simulation.on_remove_disks`)."""
     n_removed = int(mask.sum())
     if n_removed == 0:
         return 0
@@ -85,6 +86,8 @@ def remove_disks(sim, mask: np.ndarray) -> int:
     for follower in (*sim.loads, *sim.contact_modifiers):  # per-disk state follows the renumbering
         if hasattr(follower, "remap"):
             follower.remap(new_index)
+    for listener in tuple(sim.removal_listeners):  # Simulation.on_remove_disks
+        listener(new_index)
     return n_removed
 
 

@@ -135,6 +135,8 @@ class Simulation:
         self.bonds = Bonds()
         self.loads: list[Load] = []
         self.contact_modifiers: list[Callable[[Simulation, Contacts], None]] = []
+        self.removal_listeners: list[Callable[[np.ndarray], None]] = []
+        """Called with ``new_index`` after each removal of disks (:meth:`on_remove_disks`)."""
         self.t = 0.0
         self.n_steps = 0
         self.nonconverged_steps = 0
@@ -282,8 +284,35 @@ class Simulation:
         return phases.bond_rupture_fractions(self)
 
     def remove_disks(self, mask) -> int:
-        """Remove the disks where ``mask`` is true (erosion); returns how many."""
+        """Remove the disks where ``mask`` is true (erosion); returns how many.
+
+        Bonds, contacts (warm start), the loads and contact modifiers with a ``remap`` method
+        and then the :meth:`on_remove_disks` listeners follow the renumbering."""
         return scene_edits.remove_disks(self, np.asarray(mask, bool))
+
+    def on_remove_disks(self, listener: Callable[[np.ndarray], None]) -> Callable[[], None]:
+        """Call ``listener(new_index)`` after every removal of disks, for per-disk state kept
+        outside the loads and contact modifiers (the run's recorder, say): ``new_index`` is
+        (n_before,) int, the new index of each disk, −1 where it was removed. Returns a function
+        that unregisters the listener.
+
+        >>> sim = Simulation(dt=1e-3, gravity=None)
+        >>> _ = sim.add_domain("sand")
+        >>> _ = sim.add_disks("sand", x=[(0, 0), (2, 0), (4, 0)], r=0.5)
+        >>> kept = []
+        >>> stop = sim.on_remove_disks(lambda new_index: kept.append(new_index.tolist()))
+        >>> sim.remove_disks([False, True, False])
+        1
+        >>> kept
+        [[0, -1, 1]]
+        >>> stop()
+        """
+        self.removal_listeners.append(listener)
+
+        def unregister() -> None:
+            self.removal_listeners[:] = [f for f in self.removal_listeners if f is not listener]
+
+        return unregister
 
     # ------------------------------------------------------------------ running
     def step(self) -> StepStats:

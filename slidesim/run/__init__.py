@@ -39,8 +39,8 @@ from slidesim.run.checkpoints import (_STATE_TYPES, CHECKPOINT_NAME, _checkpoint
 from slidesim.run.from_case import (_prep_progress, _weakened_function, case_identity,
                                     install_triggers, relaxation_failure, scene_from_case,
                                     settings_from_case, time_step_control, trigger_end_time)
-from slidesim.run.loop import (UNRELAXED_SUFFIX, _end_reason, _install_removal_tracking,
-                               _log_settings, _progress_bar, _run_claimed, run_scene)
+from slidesim.run.loop import (UNRELAXED_SUFFIX, _end_reason, _log_settings, _progress_bar,
+                               _run_claimed, run_scene)
 from slidesim.run.outputs import (RESULT_NAME, SUMMARY_NAME, _write_diverged_outputs,
                                   _write_outputs)
 from slidesim.run.scene import RunResult, RunScene, RunSettings
@@ -53,7 +53,7 @@ __all__ = [
 ]
 _PRIVATE = (_checkpoint_state, _object_state, _restore_checkpoint, _restore_object_state,
             _stateful_objects, _STATE_TYPES, _prep_progress, _weakened_function, _end_reason,
-            _install_removal_tracking, _log_settings, _progress_bar,
+            _log_settings, _progress_bar,
             _write_diverged_outputs, _write_outputs)
 """The private helpers, re-exported where code written against the single module finds them."""
 

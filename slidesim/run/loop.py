@@ -7,8 +7,6 @@ import logging
 import time
 from pathlib import Path
 
-import numpy as np
-
 from slidesim.errors import SolverDivergedError
 from slidesim.io import checkpoint
 from slidesim.run.checkpoints import (CHECKPOINT_NAME, _checkpoint_state, _read_checkpoint,
@@ -72,13 +70,13 @@ def _run_claimed(scene: RunScene, out: Path, saved: dict | None, until: float | 
         checkpoint.write(ckpt_path, _checkpoint_state(scene, recorder, t0, wall_now, next_frame,
                                                       steps_done), scene.identity())
 
-    _install_removal_tracking(sim, recorder)
     _log_settings(scene, saved is not None)
     status = None
     bar = _progress_bar(settings, t_rel(), progress)
     wall_start = time.perf_counter()
     last_update, steps_at_update = wall_start, steps_done
     error: SolverDivergedError | None = None
+    stop_following = sim.on_remove_disks(recorder.remap)  # disk_id through removals (erosion)
     try:
         with deferred_interrupt() as interrupted:
             while True:
@@ -111,6 +109,7 @@ def _run_claimed(scene: RunScene, out: Path, saved: dict | None, until: float | 
     except SolverDivergedError as exc:
         error, status = exc, "diverged"
     finally:
+        stop_following()
         if bar is not None:
             bar.update(max(0.0, t_rel() - bar.n))
             bar.close()
@@ -164,18 +163,6 @@ def _end_reason(scene: RunScene, t_rel: float, until: float | None, steps_done: 
     if s.stop_max_velocity_m_s is not None:
         ok &= stats.max_velocity < s.stop_max_velocity_m_s
     return "equilibrium" if ok else None
-
-
-def _install_removal_tracking(sim, recorder: Recorder) -> None:
-    """Keep ``recorder.disk_id`` (original index of each current disk) through removals."""
-    original = type(sim).remove_disks
-
-    def remove_disks(mask):
-        mask = np.asarray(mask, bool)
-        recorder.disk_id = recorder.disk_id[~mask]
-        return original(sim, mask)
-
-    sim.remove_disks = remove_disks
 
 
 def _progress_bar(settings: RunSettings, start: float, enabled: bool):

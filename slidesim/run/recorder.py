@@ -97,6 +97,12 @@ class Recorder:
                        "disks/reference_position": sim.disks.x_ref.copy()}
         self._remember_bonds(sim)
 
+    def remap(self, new_index: np.ndarray) -> None:
+        """Follow a removal of disks (``new_index[old]``: new index or −1): ``disk_id`` keeps
+        the original index of each current disk. The run registers it with
+        :meth:`Simulation.on_remove_disks`."""
+        self.disk_id = self.disk_id[np.asarray(new_index) >= 0]
+
     def _remember_bonds(self, sim) -> None:
         self.bonds = {"key": sim.bonds.key.copy(), "code": bond_codes(sim, self.disk_id)}
 

@@ -226,6 +226,36 @@ def test_remove_disks_keeps_bonds_and_loads_consistent():
     assert sim.bonds.n == 1
 
 
+def test_removal_listeners_receive_the_remap_and_unregister():
+    sim = Simulation(dt=1e-3, gravity=None)
+    sim.add_domain("g")
+    sim.add_disks("g", x=[(0.0, 0.0), (2.0, 0.0), (4.0, 0.0), (6.0, 0.0)], r=0.5)
+    calls_a, calls_b = [], []
+    stop_a = sim.on_remove_disks(lambda new_index: calls_a.append(new_index.tolist()))
+    sim.on_remove_disks(lambda new_index: calls_b.append(new_index.tolist()))
+    assert sim.remove_disks([False, True, False, True]) == 2
+    assert calls_a == calls_b == [[0, -1, 1, -1]]
+    assert sim.remove_disks([False, False]) == 0  # nothing removed: nobody called
+    stop_a()
+    stop_a()  # a second call is harmless
+    sim.remove_disks([True, False])
+    assert calls_a == [[0, -1, 1, -1]] and calls_b == [[0, -1, 1, -1], [-1, 0]]
+    assert len(sim.removal_listeners) == 1
+    assert "remove_disks" not in vars(sim)
+
+
+def test_the_on_remove_disks_example_runs():
+    import doctest
+
+    examples = doctest.DocTestFinder().find(Simulation.on_remove_disks, "on_remove_disks",
+                                           globs={"Simulation": Simulation})
+    runner = doctest.DocTestRunner()
+    for example in examples:
+        runner.run(example)
+    result = runner.summarize(verbose=False)
+    assert result.attempted >= 8 and result.failed == 0
+
+
 def _propped_scene():
     """A disk pushed to +x against a wall ``prop`` on a floor, and a second disk cemented to a
     ``shelf`` added after the prop (its segment and group renumber when the prop goes)."""
