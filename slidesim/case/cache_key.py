@@ -10,8 +10,10 @@ from typing import Any
 from slidesim import __version__
 from slidesim.case.model import Case
 
-CACHE_FORMAT = 1
-"""Bumped when the content hashed by :func:`case_cache_key` changes meaning."""
+CACHE_FORMAT = 2
+"""Bumped when the content hashed by :func:`case_cache_key` changes meaning, or the preparation
+it names makes another state (2: the pre-settle of a velocity-measure rule has its own stopping
+rule, ``slidesim.scene.relax.creep.PRE_SETTLE_STOPPING``)."""
 
 
 CACHE_PARTS = ("deposited", "relaxed")

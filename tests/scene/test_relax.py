@@ -1,5 +1,6 @@
 """Relaxation under gravity: the criterion is reached and reported; not reaching it is loud."""
 
+import dataclasses
 import math
 import warnings
 
@@ -258,3 +259,32 @@ def test_create_bonds_keeps_the_warm_start(case_and_packing):
     c = sim.contacts
     has = c.bond >= 0
     np.testing.assert_array_equal(sim.bonds.key[c.bond[has]], c.key[has])
+
+
+@pytest.mark.parametrize("measure, expect_pre_settle", [
+    ("max_velocity_change", "rms_velocity_change"),   # the collapse under its own rule
+    ("mean_impulse_change", "mean_impulse_change"),   # a dimensionless rule keeps its own
+])
+def test_creep_pre_settle_stopping_rule(case_and_packing, measure, expect_pre_settle):
+    """Under a velocity measure the pre-settle (the deposit's collapse) runs under
+    PRE_SETTLE_STOPPING and every later stage under the scene's own rule, which is restored."""
+    from slidesim.scene.relax.creep import PRE_SETTLE_STOPPING
+
+    case, packing = case_and_packing
+    sim = build_simulation(case, packing)
+    own = dataclasses.replace(sim.solver, measure=measure, tolerance=1e-3, relative_tolerance=0.0)
+    sim.solver = own
+    seen = {}
+
+    def progress(stage, info):
+        if stage == "relax":
+            seen.setdefault(info["stage"], set()).add((sim.solver.measure, sim.solver.tolerance))
+
+    relax_slope(sim, RelaxationCriterion.from_case(case), method="creep", pre_settle_s=0.2,
+                ramp_s=0.2, progress=progress)
+    pre_tolerance = (PRE_SETTLE_STOPPING["tolerance"] if expect_pre_settle != measure
+                     else own.tolerance)
+    assert seen["pre_settle"] == {(expect_pre_settle, pre_tolerance)}
+    for stage in ("ramp", "creep", "equilibrate"):
+        assert seen[stage] == {(measure, own.tolerance)}, stage
+    assert sim.solver == own

@@ -3,6 +3,7 @@ creeps onto what holds it, then its lines cemented at rest (docs/preparation.md)
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 import warnings
@@ -14,6 +15,7 @@ from slidesim.scene.relax.criterion import (RelaxationCriterion, RelaxationWarni
 from slidesim.scene.relax.lines import (_create_bonds_of, _restore, _stick_lines,
                                         line_mobilisation)
 from slidesim.scene.relax.plain import bond_counts, relax
+from slidesim.solver_settings import VELOCITY_MEASURES
 
 CREEP_SPEED_FACTOR = 0.25
 """Default creep speed of :func:`relax_slope` "creep": this × the criterion's max_velocity
@@ -22,6 +24,17 @@ CREEP_PRE_SETTLE_S = 4.0
 """s, the sticky settle before the slab is cemented ("creep", as used by prepare): the deposit's
 collapse (KE peak at ≈ 0.8 s in quick.yaml, ≈ 0.35 s in full.yaml) is over, and bonds created
 then survive it (bonded on the deposit itself, 2 338 of quick.yaml's 2 778 slab bonds break)."""
+PRE_SETTLE_STOPPING = {"measure": "rms_velocity_change", "tolerance": 1e-5,
+                       "relative_tolerance": 1e-3, "min_sweeps": 2, "max_sweeps": 1000}
+"""The stopping rule of the pre-settle when the scene's own rule is a velocity measure: the
+quadratic mean of the velocity corrections, 1e-5 m/s or 1e-3 of the fastest disk. The
+pre-settle is the deposit's collapse under sticky lines, a packing generator like the
+deposition: nothing of it is read, and the ramp, the creep and the equilibration that follow,
+under the scene's own rule, bring the slab to its equilibrium. Under the largest correction
+(``max_velocity_change``) the collapse's flickering contacts cost most of the preparation:
+medium.yaml, 1e-4 m/s, > 350 s of CPU for the pre-settle against 44 s under this rule
+(docs/engine.md, "The largest correction, and a slab of 6 000 disks"). A scene under a
+dimensionless measure (with its floor of sweeps) keeps its own rule throughout."""
 CREEP_RAMP_S = 4.0
 """s, the time over which the lines' μ_s would return to their own values at creep speed."""
 CREEP_RAMP_CAP = 20
@@ -148,6 +161,9 @@ def _relax_creep(sim, criterion, equilibrate, progress, raise_if_not_reached, pr
         pre = RelaxationCriterion(criterion.max_velocity, criterion.kinetic_energy_ratio,
                                   pre_settle_s, criterion.window)
         raised = _stick_lines(sim, settle_line_mu_s) if settle_line_mu_s else {}
+        own = sim.solver
+        if own.measure in VELOCITY_MEASURES:
+            sim.solver = dataclasses.replace(own, **PRE_SETTLE_STOPPING)
         try:
             with warnings.catch_warnings():   # a fixed duration, not a relaxation: no warning
                 warnings.simplefilter("ignore", RelaxationWarning)
@@ -156,6 +172,8 @@ def _relax_creep(sim, criterion, equilibrate, progress, raise_if_not_reached, pr
         except BaseException:
             _restore(sim, raised)
             raise
+        finally:
+            sim.solver = own
     else:
         raised = {}
     pre_time = sim.t
