@@ -52,9 +52,11 @@ triggers:
 solver:
   dt_s: 4.0e-3                 # criterion 0.05 sqrt(r_min/g) = 0.0226 s for r_min = 2 m
   theta: 0.5
-  # the stopping rule is the default one (rms velocity change 1e-5 m/s, relative 1e-3, at
-  # most 1 000 sweeps): chosen by the speed-against-error study of docs/benchmarks.md, "Stopping
-  # rules on the reference case"; it replaced a hand-set floor of 80 sweeps a step
+  # the stopping rule is the default one (the largest velocity correction 1e-4 m/s, or 1e-2
+  # of the fastest disk's speed, at most 1 000 sweeps): chosen by the speed-against-error
+  # studies of docs/benchmarks.md, "Stopping rules on the reference case", and docs/engine.md,
+  # "The largest correction, and a slab of 6 000 disks"; it replaced a hand-set floor of 80
+  # sweeps a step
 
 run:
   preparation:

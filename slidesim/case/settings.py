@@ -15,15 +15,20 @@ VELOCITY_MEASURES = ("max_velocity_change", "rms_velocity_change")
 the case layer loads without the numba engine (``slidesim --help``); a test checks they agree."""
 
 STOPPING_DEFAULTS = {
-    measure: ({"tolerance": 1e-5, "relative_tolerance": 1e-3, "max_sweeps": 1000}
-              if measure in VELOCITY_MEASURES else
-              {"tolerance": 1e-3, "relative_tolerance": 0.0, "max_sweeps": 200})
-    for measure in ("mean_impulse_change", "sum_normal", *VELOCITY_MEASURES)
+    "max_velocity_change": {"tolerance": 1e-4, "relative_tolerance": 1e-2, "max_sweeps": 1000},
+    "rms_velocity_change": {"tolerance": 1e-5, "relative_tolerance": 1e-3, "max_sweeps": 1000},
+    "mean_impulse_change": {"tolerance": 1e-3, "relative_tolerance": 0.0, "max_sweeps": 200},
+    "sum_normal": {"tolerance": 1e-3, "relative_tolerance": 0.0, "max_sweeps": 200},
 }
-"""The stopping rule's defaults per convergence measure. The default measure's (rms velocity
-change 1e-5 m/s, relative 1e-3, at most 1 000 sweeps) are those the speed-against-error study
-chose (docs/benchmarks.md, "Stopping rules on the reference case"); the others' are the
-earlier defaults, kept for files that name their measure."""
+"""The stopping rule's defaults per convergence measure. The default measure's (the largest
+velocity correction 1e-4 m/s, or 1e-2 of the fastest disk's speed, at most 1 000 sweeps) are
+those the speed-against-error studies chose: it holds quick.yaml's failure and avalanche within
+the tight reference's intervals (docs/benchmarks.md, "Stopping rules on the reference case")
+and prepares medium.yaml's 6 000-disk slab at its friction limit, where the quadratic mean
+stalls (docs/engine.md, "The largest correction, and a slab of 6 000 disks"). The quadratic
+mean's (1e-5 m/s, relative 1e-3) are those of the first study, the default until it failed on
+medium.yaml; the dimensionless measures' are the earlier defaults, kept for files that name
+their measure."""
 
 DT_SAFETY = 0.05
 """Δt criterion: dt ≤ DT_SAFETY·sqrt(r_min/g), i.e. g·dt² ≤ 0.0025·r_min over one step."""
@@ -65,7 +70,7 @@ class SolverSpec(_Strict):
         gt=0,
         lt=1,
         description="Convergence threshold ε of the chosen measure: in m/s with convergence "
-        "rms_velocity_change (default 1e-5) or max_velocity_change (1e-5); dimensionless "
+        "max_velocity_change (default 1e-4) or rms_velocity_change (1e-5); dimensionless "
         "with mean_impulse_change or sum_normal (1e-3; thesis 5e-4 biaxial, 5e-3 simple "
         "shear). A file that sets it must name its convergence measure.",
     )
@@ -75,7 +80,8 @@ class SolverSpec(_Strict):
         lt=1,
         description="With convergence rms_velocity_change or max_velocity_change: stop below "
         "max(tolerance, relative_tolerance × the largest disk speed at the step's start) "
-        "(dimensionless; default 1e-3; 0: the tolerance alone; not for the other measures).",
+        "(dimensionless; default 1e-2 with max_velocity_change, 1e-3 with rms_velocity_change; "
+        "0: the tolerance alone; not for the other measures).",
     )
     max_sweeps: Integer | None = Field(
         default=None, ge=1, description="Maximum Gauss–Seidel sweeps per step (count; "
@@ -92,11 +98,12 @@ class SolverSpec(_Strict):
     )
     convergence: Literal["mean_impulse_change", "sum_normal", "max_velocity_change",
                          "rms_velocity_change"] = Field(
-        default="rms_velocity_change",
-        description="rms_velocity_change (default): the quadratic mean over the active "
-        "contacts of the change of their relative velocity in a sweep, in m/s; "
-        "max_velocity_change: the largest such change (docs/engine.md, \"A measure in "
-        "velocity units\"); mean_impulse_change: mean relative change of the impulses between "
+        default="max_velocity_change",
+        description="max_velocity_change (default): the largest change of a contact's "
+        "relative velocity in a sweep, in m/s (docs/engine.md, \"A measure in velocity "
+        "units\", \"The largest correction, and a slab of 6 000 disks\"); "
+        "rms_velocity_change: the quadratic mean of the same changes over the active "
+        "contacts; mean_impulse_change: mean relative change of the impulses between "
         "sweeps; sum_normal: relative change of ΣN (2.45, thesis).",
     )
     method: Literal["gauss_seidel", "coloured_gauss_seidel", "mprgp"] = Field(
@@ -124,14 +131,14 @@ class SolverSpec(_Strict):
         if "tolerance" in self.model_fields_set and "convergence" not in self.model_fields_set:
             raise ValueError(
                 "tolerance is given without convergence: its unit is the measure's (m/s for "
-                "the default rms_velocity_change, a ratio for mean_impulse_change, the earlier "
+                "the default max_velocity_change, a ratio for mean_impulse_change, the earlier "
                 "default); fix: add convergence: mean_impulse_change to keep the "
-                "old meaning, or convergence: rms_velocity_change with a tolerance in m/s")
+                "old meaning, or convergence: max_velocity_change with a tolerance in m/s")
         if self.relative_tolerance not in (None, 0.0) and self.convergence not in VELOCITY_MEASURES:
             raise ValueError(
                 f"relative_tolerance is a fraction of the disks' speed, but convergence "
                 f"{self.convergence} is not measured in m/s; fix: set convergence: "
-                "rms_velocity_change, or remove relative_tolerance")
+                "max_velocity_change, or remove relative_tolerance")
         for key, value in STOPPING_DEFAULTS[self.convergence].items():
             if getattr(self, key) is None:
                 object.__setattr__(self, key, value)

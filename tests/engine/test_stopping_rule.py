@@ -56,19 +56,22 @@ def test_a_fresh_bond_sits_at_the_centre_of_its_ellipse():
 
 @pytest.mark.filterwarnings("ignore:Gauss–Seidel did not converge")
 def test_velocity_measure_bounds_the_bonds_drift_where_a_relative_change_does_not():
-    """The case files' default stopping rule (slidesim.case.settings.STOPPING_DEFAULTS: rms
-    velocity change 1e-5 m/s, relative 1e-3, ≤ 1 000 sweeps): over 2 s at rest the worst bond
-    moves 1.6e-4 of its ellipse (measured), so a 100 s run stays under 1 % of the rupture
-    distance; bound 1e-3 over 2 s (5 % over 100 s). The relative impulse change at 5e-3 with
-    two sweeps a step lets the beam sag: 3.2e-2 of the ellipse in 2 s (measured), a bond
-    broken by the solver alone within a minute; bound > 1e-2. Each disk's force balance: in the
-    median step the worst disk is out of balance by 8e-4 of its weight under the default rule
-    (bound 5e-3), by 0.55 of it under the loose rule (bound > 0.1)."""
-    from slidesim.case.settings import STOPPING_DEFAULTS
+    """The case files' default stopping rule (slidesim.case.settings: the largest velocity
+    change 1e-4 m/s, relative 1e-2, ≤ 1 000 sweeps): over 2 s at rest the worst bond moves
+    3.6e-4 of its ellipse (measured), so a 100 s run stays under 2 % of the rupture distance;
+    bound 1e-3 over 2 s (5 % over 100 s). The quadratic mean at 1e-5 m/s, relative 1e-3 (the
+    earlier default) gives 1.6e-4. The relative impulse change at 5e-3 with two sweeps a step
+    lets the beam sag: 3.2e-2 of the ellipse in 2 s (measured), a bond broken by the solver
+    alone within a minute; bound > 1e-2. Each disk's force balance: in the median step the
+    worst disk is out of balance by 3.2e-3 of its weight under the default rule (8e-4 under
+    the quadratic mean; bound 5e-3), by 0.55 of it under the loose rule (bound > 0.1)."""
+    from slidesim.case.settings import STOPPING_DEFAULTS, SolverSpec
 
-    drift, sweeps, balance = drift_after_two_seconds(
-        measure="rms_velocity_change", **STOPPING_DEFAULTS["rms_velocity_change"])
-    assert drift < 1e-3 and balance < 5e-3
+    default = SolverSpec.model_fields["convergence"].default
+    for measure in (default, "rms_velocity_change"):
+        drift, sweeps, balance = drift_after_two_seconds(measure=measure,
+                                                         **STOPPING_DEFAULTS[measure])
+        assert drift < 1e-3 and balance < 5e-3, measure
     loose, loose_sweeps, loose_balance = drift_after_two_seconds(
         measure="mean_impulse_change", tolerance=5e-3, min_sweeps=2, max_sweeps=200)
     assert loose > 1e-2 and loose_balance > 0.1
