@@ -6,7 +6,7 @@ description: >-
   water table rising from 0 to 40 m.
 
 section:
-  file: section.geojson
+  file: ../../cases/jiufengershan/section.geojson
 
 materials:
   # Table 5.1 contact parameters; d 2-6 m.
