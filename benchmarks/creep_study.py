@@ -17,16 +17,11 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import resource
+import time
 from pathlib import Path
 
 import click
 import numpy as np
-
-
-def _cpu() -> float:
-    usage = resource.getrusage(resource.RUSAGE_SELF)
-    return usage.ru_utime + usage.ru_stime
 
 
 def parse_rule(text: str) -> dict:
@@ -63,7 +58,7 @@ def main(case_path, rule, duration, out):
     steps_per_second = int(round(1.0 / sim.dt))
     steps = int(round(duration / sim.dt))
     sweeps, capped, speeds, second = 0, 0, [], []
-    cpu = _cpu()
+    cpu = time.process_time()
     for k in range(steps):
         stats = sim.step()
         sweeps += stats.sweeps
@@ -72,7 +67,7 @@ def main(case_path, rule, duration, out):
         if (k + 1) % steps_per_second == 0:
             speeds.append(float(np.mean(second)))
             second = []
-    cpu = _cpu() - cpu
+    cpu = time.process_time() - cpu
     moved = np.hypot(*(sim.disks.x - x0).T)
     row = {"case": Path(case_path).name, "n_disks": int(sim.disks.n), "rule": rule,
            "duration_s": duration, "dt_s": sim.dt, "cpu_s": cpu, "sweeps": sweeps / steps,
