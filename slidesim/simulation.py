@@ -23,7 +23,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from slidesim.engine.detect import Detector
+from slidesim.engine.neighbour_list import Detector
 from slidesim.errors import InputError
 from slidesim.interactions import Interaction, InteractionTable
 from slidesim.loads.base import DOWNWARD_GRAVITY, Gravity, Load
@@ -353,12 +353,18 @@ class Simulation:
 
     def line_resultant(self, name: str) -> LineResultant:
         """Resultant of the disks' forces on a named line over the last step."""
-        body = self.line_index(name)
-        sel = self.segments.body == body
-        f = self.segment_force[sel]
-        normal = float(-np.sum(np.einsum("ij,ij->i", f, self.segments.normals()[sel])))
-        tangential = float(np.sum(np.einsum("ij,ij->i", f, self.segments.tangents()[sel])))
-        return LineResultant(f.sum(axis=0), normal, tangential)
+        return self.line_resultants([name])[name]
+
+    def line_resultants(self, names) -> dict[str, LineResultant]:
+        """:meth:`line_resultant` of each named line (the segments' frames computed once)."""
+        normals, tangents, out = self.segments.normals(), self.segments.tangents(), {}
+        for name in names:
+            sel = self.segments.body == self.line_index(name)
+            f = self.segment_force[sel]
+            out[name] = LineResultant(f.sum(axis=0),
+                                      float(-np.sum(np.einsum("ij,ij->i", f, normals[sel]))),
+                                      float(np.sum(np.einsum("ij,ij->i", f, tangents[sel]))))
+        return out
 
     def kinetic_energy(self) -> float:
         return self.disks.kinetic_energy()

@@ -20,7 +20,7 @@ import numpy as np
 from slidesim.engine import bonds as bond_kernels
 from slidesim.engine import integrate as integrate_kernels
 from slidesim import time_step
-from slidesim.engine import anderson, gauss_seidel, mprgp, nlgs
+from slidesim.engine import anderson, contact_list, gauss_seidel, mprgp, nlgs
 from slidesim.errors import SolverDivergedError, SolverNotConvergedError
 from slidesim.state import DISK_DISK, DISK_LINE, Contacts
 
@@ -149,43 +149,33 @@ def second_group(sim, j, kind) -> np.ndarray:
 
 
 def detect_contacts(sim) -> np.ndarray:
-    """Candidate pairs → the sorted contact list, with bonds and warm-start impulses attached.
+    """Candidate pairs → the contact list (sorted by pair key), with bonds and warm-start
+    impulses attached (:mod:`slidesim.engine.contact_list`).
 
     Returns the restitution coefficients of the contacts, (c, 3) (ρ_n, ρ_t, ρ_w)."""
     disks, segs = sim.disks, sim.segments
     cand = sim.detector.detect(disks.x, disks.r, segs.a, segs.b, alert_distance(sim),
-                               sim.periodic_x)
+                               sim.periodic_x)  # sorted by pair key, views of its buffers
     key = pair_keys(disks.n, segs.n, cand.i, cand.j, cand.kind)
-    order = np.argsort(key, kind="stable")
-    i, j, kind = cand.i[order], cand.j[order], cand.kind[order]
-    key = key[order]
-    # warm start (SPEC §2): previous impulses of persistent pairs, matched by key
-    impulse = np.zeros((len(key), 3))
-    previous = sim.contacts
-    if previous.n and len(key):
-        where = np.minimum(np.searchsorted(previous.key, key), previous.n - 1)
-        same = previous.key[where] == key
-        impulse[same] = previous.impulse[where[same]]
+    impulse = contact_list.warm_start(key, sim.contacts.key, sim.contacts.impulse)  # SPEC §2
     # bonds: every intact bond must be among the candidates (the alert distance covers their
     # reach); one that is not has separated past its ellipse and is broken here
     bond = np.full(len(key), -1, np.int32)
     if sim.bonds.n:
-        where = np.minimum(np.searchsorted(key, sim.bonds.key), max(len(key) - 1, 0))
-        found = (key[where] == sim.bonds.key) if len(key) else np.zeros(sim.bonds.n, bool)
+        where = contact_list.positions(key, sim.bonds.key)
+        found = where >= 0
         if not found.all():
             sim.bonds.keep(found)
             where = where[found]
         bond[where] = np.arange(sim.bonds.n, dtype=np.int32)
-    group_i = disks.group[i]
-    group_j = second_group(sim, j, kind)
     table = sim.table.arrays()
+    mu_s, mu_r, restitution = contact_list.pair_parameters(
+        cand.i, cand.j, cand.kind, disks.group, sim.lines.group[segs.body], table["mu_s"],
+        table["mu_r"], table["restitution_n"], table["restitution_t"], table["restitution_w"])
     sim.contacts = Contacts(
-        i=i, j=j, kind=kind, key=key, normal=cand.normal[order], gap=cand.gap[order],
-        shift=cand.shift[order], impulse=impulse,
-        mu_s=table["mu_s"][group_i, group_j], mu_r=table["mu_r"][group_i, group_j], bond=bond)
-    restitution = np.column_stack([table["restitution_n"][group_i, group_j],
-                                   table["restitution_t"][group_i, group_j],
-                                   table["restitution_w"][group_i, group_j]])
+        i=cand.i.copy(), j=cand.j.copy(), kind=cand.kind.copy(), key=key,
+        normal=cand.normal.copy(), gap=cand.gap.copy(), shift=cand.shift.copy(),
+        impulse=impulse, mu_s=mu_s, mu_r=mu_r, bond=bond)
     for modify in sim.contact_modifiers:  # e.g. slip weakening changes mu_s per contact
         modify(sim, sim.contacts)
     return restitution

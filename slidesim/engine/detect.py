@@ -1,7 +1,9 @@
 """Contact detection (SPEC §2 step 1): linked cells for disk pairs, a sweep over segments.
 
 Kernels fill fixed-capacity buffers and return how many candidates they found; when that count
-exceeds the capacity the wrapper grows the buffers and runs again (never a silent truncation).
+exceeds the capacity the caller (:class:`slidesim.engine.neighbour_list.Detector`, which keeps
+the candidates as a Verlet list between steps) grows the buffers and runs them again (never a
+silent truncation).
 Cost: O(n) for disk pairs with the cell grid (cells of size 2 r_max + alert), O(n · segments)
 with a bounding-box rejection for lines (sections have tens of segments).
 """
@@ -251,26 +253,3 @@ def allocate(capacity: int) -> Candidates:
     return Candidates(np.empty(capacity, np.int32), np.empty(capacity, np.int32),
                       np.empty(capacity, np.int8), np.empty((capacity, 2)), np.empty(capacity),
                       np.empty(capacity))
-
-
-class Detector:
-    """Owns the candidate buffers and grows them on overflow."""
-
-    def __init__(self, capacity: int = 1024):
-        self.buffers = allocate(capacity)
-
-    def detect(self, x, r, seg_a, seg_b, alert: float,
-               periodic_x: tuple[float, float] | None) -> Candidates:
-        """All disk–disk and disk–segment candidates with gap < alert (views of the buffers)."""
-        if len(r) == 0:
-            return allocate(0)
-        grid = make_grid(x, r, alert, periodic_x)
-        period = (periodic_x[1] - periodic_x[0]) if periodic_x is not None else 0.0
-        while True:
-            found = detect_disk_pairs(x, r, alert, grid, period, self.buffers)
-            if found <= len(self.buffers.i):
-                found = detect_disk_segments(x, r, alert, seg_a, seg_b, periodic_x is not None,
-                                             period, self.buffers, found)
-            if found <= len(self.buffers.i):
-                return Candidates(*(buf[:found] for buf in self.buffers))
-            self.buffers = allocate(int(found * 1.5) + 1024)

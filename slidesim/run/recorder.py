@@ -191,8 +191,7 @@ class Recorder:
         row["work_loads"].append(stats.load_work)
         row["work_contacts"].append(stats.contact_work)
         self.record_bond_breaks(sim, t_rel)
-        for name in self.line_names:
-            res = sim.line_resultant(name)
+        for name, res in sim.line_resultants(self.line_names).items():
             pore = scene.pore_pressure(sim, name) if scene.pore_pressure is not None else 0.0
             d = self.lines[name]
             d["normal_effective"].append(float(res.normal))

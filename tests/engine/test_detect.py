@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from slidesim.engine.detect import Detector
+from slidesim.engine.neighbour_list import Detector
 from slidesim.state import DISK_DISK, DISK_LINE
 
 
