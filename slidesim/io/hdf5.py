@@ -1,7 +1,7 @@
 """The result file of ``slidesim run`` (``result.h5``): writer and reader.
 
 Every dataset the writer may create is declared once in
-:data:`slidesim.io.result_layout.FIELDS` with its units, shape and description (STYLE habit
+:func:`slidesim.io.result_layout.fields` with its units, shape and description (STYLE habit
 8); the writer copies them into the ``units`` and ``description`` attributes, and
 ``docs/outputs.md`` is generated from the same registry (:func:`registry_markdown`,
 ``python -m slidesim.report.summary_keys``). Paths with ``{line}`` are repeated for every named
@@ -34,13 +34,13 @@ from slidesim.errors import InputError
 
 from slidesim.io.result_layout import (  # noqa: F401  (the registry, re-exported)
     DIMENSIONS,
-    FIELDS,
     FORMAT_VERSION,
     ROOT_ATTRS,
     Dimension,
     OutputField,
     dimensions_of,
     field_for,
+    fields,
     registry_markdown,
 )
 
@@ -72,7 +72,7 @@ def dataset_digest(values) -> str:
 def write_result(path: str | Path, datasets: dict[str, Any], attrs: dict[str, Any]) -> Path:
     """Write ``datasets`` (concrete path → array) and root ``attrs`` to ``path`` atomically.
 
-    Every dataset must be in :data:`FIELDS` (its units and description are attached, and the
+    Every dataset must be in :func:`fields` (its units and description are attached, and the
     ``sha256`` of its values, :func:`dataset_digest`); strings go in as UTF-8 variable-length
     strings.
     """

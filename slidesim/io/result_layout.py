@@ -1,4 +1,4 @@
-"""The layout of ``result.h5``: every dataset (:data:`FIELDS`), its named dimensions
+"""The layout of ``result.h5``: every dataset (:func:`fields`), its named dimensions
 (:data:`DIMENSIONS`) and the root attributes, rendered as ``docs/outputs.md``
 (:func:`registry_markdown`).
 
@@ -15,16 +15,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from slidesim.loads.triggers import output_masks
+
 FORMAT_VERSION = 2
 """Bumped when the layout below changes meaning (2: contacts include bonds in tension and
 intact bonds without force; tangential forces, bond events, water surface, tables, dimension
 scales)."""
-
-
-OUTPUT_MASKS: tuple[str, ...] = ("submerged", "weakened")
-"""The per-disk masks a run records, each as ``frames/<name>`` (f, n) and ``series/n_<name>``
-(s,) below: the triggers provide them (:meth:`slidesim.loads.base.Trigger.output_masks`), and
-the line strengths the weakened disks. A new mask: its name here and its two fields."""
 
 
 @dataclass(frozen=True)
@@ -37,7 +33,7 @@ class OutputField:
     description: str
 
 
-FIELDS: tuple[OutputField, ...] = (
+_LISTED: tuple[OutputField, ...] = (
     # ---- static per-disk data
     OutputField("disks/radius", "m", "(n,)", "Disk radius r."),
     OutputField("disks/mass", "kg", "(n,)", "Disk mass ρπr² of the 1 m slice."),
@@ -85,11 +81,6 @@ FIELDS: tuple[OutputField, ...] = (
     OutputField("frames/spin", "rad/s", "(f, n)", "Disk spins (counter-clockwise)."),
     OutputField("frames/displacement", "m", "(f, n)", "Distance of each disk from its "
                 "reference position."),
-    OutputField("frames/submerged", "1", "(f, n)", "1 where the disk is below the water table "
-                "(its centre; with buoyancy: area, any part of it) and still carries buoyancy "
-                "(displacement below the water table's D_c)."),
-    OutputField("frames/weakened", "1", "(f, n)", "1 where a line's strength for this disk has "
-                "dropped (bond broken or slip past D_c)."),
     OutputField("frames/water_level", "m", "(f,)", "Water table height at each frame (0 without "
                 "a water table)."),
     OutputField("frames/water_table", "m", "(f, w, 2)", "Water table surface at each frame "
@@ -134,9 +125,6 @@ FIELDS: tuple[OutputField, ...] = (
     OutputField("series/max_overlap", "m", "(s,)", "Largest overlap at the end of the step."),
     OutputField("series/n_contacts", "1", "(s,)", "Contacts in the contact list."),
     OutputField("series/n_bonds", "1", "(s,)", "Intact bonds."),
-    OutputField("series/n_submerged", "1", "(s,)", "Disks carrying buoyancy (with buoyancy: "
-                "area, the partly submerged ones included)."),
-    OutputField("series/n_weakened", "1", "(s,)", "Disks for which a line has weakened."),
     OutputField("series/work_gravity", "J", "(s,)", "Work of gravity on the disks over the step, "
                 "m g · Δx (energy ledger, slidesim.step.energy)."),
     OutputField("series/work_loads", "J", "(s,)", "Work of every load (gravity, buoyancy, "
@@ -153,7 +141,32 @@ FIELDS: tuple[OutputField, ...] = (
     OutputField("series/lines/{line}/force", "N", "(s, 2)", "Vector sum of the contact forces of "
                 "the disks on the line."),
 )
-"""Every dataset of ``result.h5``."""
+"""Every dataset of ``result.h5`` but the output masks' (:func:`fields` adds them)."""
+
+_MASKS_AFTER = {"frames/displacement": "frames", "series/n_bonds": "series"}
+"""Where the output masks' entries go in :func:`fields`: each mask's ``frames/<name>`` after
+frames/displacement, its ``series/n_<name>`` after series/n_bonds."""
+
+
+def mask_fields(part: str) -> list[OutputField]:
+    """The entries of the output masks in ``part`` (``"frames"`` or ``"series"``), one per mask
+    of :func:`slidesim.loads.triggers.output_masks`, in its order: each mask's trigger (or
+    load) declares it, so a new mask needs no edit here."""
+    if part == "frames":
+        return [OutputField(f"frames/{m.name}", "1", "(f, n)", m.frames) for m in output_masks()]
+    return [OutputField(f"series/n_{m.name}", "1", "(s,)", m.series) for m in output_masks()]
+
+
+def fields() -> tuple[OutputField, ...]:
+    """Every dataset of ``result.h5``, in the order of the file's documentation: the listed
+    ones and the output masks' (:func:`mask_fields`), read from the trigger registry at each
+    call."""
+    out: list[OutputField] = []
+    for f in _LISTED:
+        out.append(f)
+        if f.path in _MASKS_AFTER:
+            out.extend(mask_fields(_MASKS_AFTER[f.path]))
+    return tuple(out)
 
 ROOT_ATTRS: dict[str, str] = {
     "format": "'slidesim-result'",
@@ -173,11 +186,11 @@ def field_for(path: str) -> OutputField:
     """The registry entry of a concrete dataset path (``series/lines/SR/tangential`` → the
     ``{line}`` entry)."""
     parts = path.strip("/").split("/")
-    for f in FIELDS:
+    for f in fields():
         pattern = f.path.split("/")
         if len(pattern) == len(parts) and all(p == q or p == "{line}" for p, q in zip(pattern, parts)):
             return f
-    raise KeyError(f"{path!r} is not in the output registry slidesim.io.result_layout.FIELDS")
+    raise KeyError(f"{path!r} is not in the output registry slidesim.io.result_layout.fields()")
 
 
 
@@ -310,7 +323,7 @@ def registry_markdown(summary_keys=(), criteria_doc: str = "") -> str:
         "| dataset | units | shape | description |",
         "| --- | --- | --- | --- |",
     ]
-    for f in FIELDS:
+    for f in fields():
         lines.append(f"| `{f.path}` | {f.units} | {f.shape} | {f.description} |")
     lines += ["", "### Dimensions", "",
               "Every axis is a named dimension (an HDF5 dimension scale in the dataset's "

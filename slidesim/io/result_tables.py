@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from slidesim.errors import InputError
-from slidesim.io.result_layout import FIELDS, dimensions_of, field_for
+from slidesim.io.result_layout import dimensions_of, field_for, fields, mask_fields
 
 GROUPS = ("frames", "series", "disks", "section", "materials", "events")
 """Top-level groups :func:`to_xarray` accepts."""
@@ -134,7 +134,8 @@ def to_dataframe(res, table: str = "series"):
         vel = d["frames/velocity"]
         cols["vx"] = col("vx", "frames/velocity", vel[k, i, 0])
         cols["vy"] = col("vy", "frames/velocity", vel[k, i, 1])
-        for key in ("rotation", "spin", "displacement", "submerged", "weakened"):
+        masks = [f.path[len("frames/"):] for f in mask_fields("frames") if f.path in d]
+        for key in ("rotation", "spin", "displacement", *masks):
             cols[key] = col(key, f"frames/{key}", d[f"frames/{key}"][k, i])
         cols["domain"] = col("domain", "disks/domain", d["disks/domain"][i])
         df = pd.DataFrame(cols)
@@ -176,7 +177,7 @@ def to_dataframe(res, table: str = "series"):
     elif table in ("materials", "lines"):
         prefix = "materials/" if table == "materials" else "section/line_"
         cols = {}
-        order = [f.path for f in FIELDS if f.path in d]  # the registry's order
+        order = [f.path for f in fields() if f.path in d]  # the registry's order
         for k in order:
             if k.startswith(prefix) and "/lines/" not in k:
                 name = k[len(prefix):] if table == "materials" else k[len("section/"):]

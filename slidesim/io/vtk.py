@@ -7,7 +7,8 @@
   cells and point data ``radius`` (m), ``rotation`` (rad, counter-clockwise), ``velocity``
   (m/s, 3 components), ``speed`` (m/s), ``spin`` (rad/s), ``displacement`` (m, the vector from
   the reference position, 3 components), ``displacement_distance`` (m), ``layer`` (index into
-  the field data ``layer_names``), ``submerged``, ``weakened`` (0/1) and ``disk_id``; field data
+  the field data ``layer_names``), the output masks (0/1: ``submerged``, ``weakened`` and any
+  other of the file's) and ``disk_id``; field data
   ``layer_names``, ``water_level`` (m), ``bonds_broken`` (since the previous exported frame)
   and ``bonds_broken_total``;
 - ``contacts_k.vtu`` (``contacts.pvd``): one line cell per contact carrying a force or an
@@ -34,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from slidesim.io.result_layout import mask_fields
 from slidesim.io.vtu import LINE, POLY_LINE, VERTEX, pvd_text, write_vtu
 
 SERIES = {"frame": "result.pvd", "contacts": "contacts.pvd", "bond_breaks": "bond_breaks.pvd",
@@ -89,8 +91,8 @@ def _disks(res, k: int, fields: dict) -> dict:
         "displacement": _xyz(pos[ids] - ref),
         "displacement_distance": res["frames/displacement"][k][ids],
         "layer": res["disks/domain"][ids].astype(np.int32),
-        "submerged": res["frames/submerged"][k][ids].astype(np.uint8),
-        "weakened": res["frames/weakened"][k][ids].astype(np.uint8),
+        **{f.path[len("frames/"):]: res[f.path][k][ids].astype(np.uint8)
+           for f in mask_fields("frames") if f.path in res},  # submerged, weakened, ...
         "disk_id": ids.astype(np.int32),
     }
     return {"points": _xyz(pos[ids]), "cells": [(VERTEX, np.arange(len(ids))[:, None])],

@@ -67,6 +67,20 @@ class DiskForces:
 
 
 # -------------------------------------------------------------------------------------- triggers
+@dataclass(frozen=True)
+class OutputMask:
+    """A per-disk flag a run records, declared by the trigger (or load) that gives it: the
+    datasets ``frames/<name>`` (f, n), 1 where the flag is set, and ``series/n_<name>`` (s,),
+    the count per step, with their descriptions (the output registry,
+    :func:`slidesim.io.result_layout.fields`, builds both entries from this)."""
+
+    name: str
+    frames: str
+    """Description of ``frames/<name>``: what a 1 means (a sentence, ending with a period)."""
+    series: str
+    """Description of ``series/n_<name>``: what is counted (a sentence, ending with a period)."""
+
+
 @dataclass
 class InstalledTriggers:
     """What installing a case's triggers gives the run (:func:`slidesim.loads.triggers.install`).
@@ -92,7 +106,8 @@ class Trigger:
     ``case.triggers.<name>``), its installation on the simulation (:meth:`install`: add a load,
     a hook, ...), the time it has finished (:meth:`end_time`: the stop criterion waits for it),
     the longest time step it allows an adaptive run (:meth:`longest_step`), the per-disk masks
-    it adds to the outputs (:meth:`output_masks`) and its spec's cross-checks against the rest
+    it declares (:attr:`masks`) and gives (:meth:`output_masks`) to the outputs and its spec's
+    cross-checks against the rest
     of the case (:meth:`check`). The run iterates
     :data:`slidesim.loads.triggers.TRIGGERS`; a new trigger is its spec in the case schema
     (:mod:`slidesim.case.triggers`), one module in ``loads/`` and one line in the registry.
@@ -100,6 +115,10 @@ class Trigger:
 
     name: str = ""
     """Key of the trigger's spec under ``triggers:`` in a case file, and in the registry."""
+
+    masks: tuple[OutputMask, ...] = ()
+    """The per-disk masks the trigger declares; :meth:`output_masks` gives their values. The
+    output registry takes them from here (:func:`slidesim.loads.triggers.output_masks`)."""
 
     def spec(self, case) -> Any:
         """The trigger's spec in ``case``; None when the case does not use it."""
@@ -128,7 +147,7 @@ class Trigger:
 
     def output_masks(self, installed, sim) -> dict[str, np.ndarray]:
         """The per-disk masks the trigger adds to the run's outputs, for the current disks of
-        ``sim``: mask name (one of :data:`slidesim.io.result_layout.OUTPUT_MASKS`) → (n,) bool;
+        ``sim``: mask name (one of :data:`masks`, or another registered mask) → (n,) bool;
         ``installed`` is what :meth:`install` returned. The run ORs the masks of every trigger
         by name; a mask no trigger gives is all False. None by default."""
         return {}

@@ -31,7 +31,15 @@ from __future__ import annotations
 import numpy as np
 
 from slidesim.errors import InputError
+from slidesim.loads.base import OutputMask
 from slidesim.state import DISK_LINE
+
+WEAKENED = OutputMask(
+    "weakened",
+    frames="1 where a line's strength for this disk has dropped (bond broken or slip past D_c).",
+    series="Disks for which a line has weakened.")
+"""The output mask of the line strengths: the disks of :meth:`LineStrength.weakened`, OR-ed
+over the lines (the run's ``frames/weakened`` and ``series/n_weakened``)."""
 
 
 class LineStrength:

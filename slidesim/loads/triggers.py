@@ -3,7 +3,9 @@
 Each entry is a :class:`~slidesim.loads.base.Trigger` under its name, the key of its spec under
 ``triggers:`` in a case file. The order is the order of installation (the loads' forces are
 summed in it). A new trigger: its spec in :mod:`slidesim.case.triggers`, its module in
-``loads/`` with its :class:`~slidesim.loads.base.Trigger`, and one line below.
+``loads/`` with its :class:`~slidesim.loads.base.Trigger`, and one line below; the masks it
+declares (:attr:`~slidesim.loads.base.Trigger.masks`) reach the output registry through
+:func:`output_masks`, with no edit elsewhere.
 """
 
 from __future__ import annotations
@@ -11,8 +13,9 @@ from __future__ import annotations
 from functools import partial
 from typing import Any
 
-from slidesim.loads.base import InstalledTriggers, Trigger
+from slidesim.loads.base import InstalledTriggers, OutputMask, Trigger
 from slidesim.loads.erosion import ErosionTrigger
+from slidesim.loads.line_strength import WEAKENED
 from slidesim.loads.seismic import SeismicTrigger
 from slidesim.loads.water_trigger import WaterTableTrigger
 
@@ -22,6 +25,26 @@ TRIGGERS: dict[str, Trigger] = {trigger.name: trigger for trigger in (
     ErosionTrigger(),
 )}
 """Trigger name → trigger, in the order of installation."""
+
+
+def output_masks() -> tuple[OutputMask, ...]:
+    """Every per-disk mask a run records: those the registered triggers declare, in registry
+    order, then the line strengths' (:data:`~slidesim.loads.line_strength.WEAKENED`); a name
+    declared twice counts once (its first declaration). Read from :data:`TRIGGERS` at each
+    call, so that a trigger registered later (a test's) brings its masks along.
+
+    >>> [mask.name for mask in output_masks()]
+    ['submerged', 'weakened']
+    """
+    found: dict[str, OutputMask] = {}
+    for mask in (*(m for trigger in TRIGGERS.values() for m in trigger.masks), WEAKENED):
+        found.setdefault(mask.name, mask)
+    return tuple(found.values())
+
+
+def output_mask_names() -> tuple[str, ...]:
+    """The names of :func:`output_masks`, in their order."""
+    return tuple(mask.name for mask in output_masks())
 
 
 def active(case) -> list[tuple[Trigger, Any]]:

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 from slidesim.errors import did_you_mean
-from slidesim.loads.base import Trigger
+from slidesim.loads.base import OutputMask, Trigger
 from slidesim.loads.water_table import WaterTable
 
 
@@ -18,6 +18,13 @@ class WaterTableTrigger(Trigger):
     run's outputs record; finished when the rise stops."""
 
     name = "water_table"
+    masks = (OutputMask(
+        "submerged",
+        frames="1 where the disk is below the water table (its centre; with buoyancy: area, any "
+               "part of it) and still carries buoyancy (displacement below the water table's "
+               "D_c).",
+        series="Disks carrying buoyancy (with buoyancy: area, the partly submerged ones "
+               "included)."),)
 
     def check(self, case, spec):
         """The reference line (named, or the rupture surface), one form of the table, one rise."""

@@ -83,9 +83,11 @@ def _weakened_function(sim):
 def _output_masks(trigger_masks: list, weakened) -> list:
     """The sources of a case's output masks: its triggers', then the line strengths' weakened
     disks (``weakened``: :func:`_weakened_function`, or None)."""
+    from slidesim.loads.line_strength import WEAKENED
+
     sources = list(trigger_masks)
     if weakened is not None:
-        sources.append(lambda s: {"weakened": weakened(s)})
+        sources.append(lambda s: {WEAKENED.name: weakened(s)})
     return sources
 
 

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from slidesim.io.result_layout import OUTPUT_MASKS
+from slidesim.loads.triggers import output_mask_names
 
 if TYPE_CHECKING:
     from slidesim.run import RunScene
@@ -67,23 +67,29 @@ class Recorder:
 
     STEP_KEYS = ("time", "water_level", "kinetic_energy", "max_velocity", "mean_velocity",
                  "sweeps", "residual", "converged", "max_overlap", "n_contacts", "n_bonds",
-                 *(f"n_{name}" for name in OUTPUT_MASKS), "work_gravity", "work_loads",
-                 "work_contacts")
-    COUNT_KEYS = ("sweeps", "n_contacts", "n_bonds", *(f"n_{name}" for name in OUTPUT_MASKS))
+                 "n_{mask}", "work_gravity", "work_loads", "work_contacts")
+    """The per-step series; ``n_{mask}``: one count per registered output mask
+    (:func:`~slidesim.loads.triggers.output_masks`, e.g. n_submerged, n_weakened)."""
+    COUNT_KEYS = ("sweeps", "n_contacts", "n_bonds", "n_{mask}")
     """The integer series (int32 in result.h5)."""
     FRAME_ARRAYS = ("time", "position", "rotation", "velocity", "spin", "displacement",
-                    *OUTPUT_MASKS, "water_level")
-    """The frames kept as one array of all frames (the contacts are concatenated)."""
+                    "{mask}", "water_level")
+    """The frames kept as one array of all frames (the contacts are concatenated); ``{mask}``:
+    one per registered output mask (submerged, weakened, ...)."""
 
     def __init__(self, n_disks: int, line_names: list[str]):
         self.n0 = n_disks
         self.line_names = list(line_names)
-        self.steps: dict[str, list] = {k: [] for k in self.STEP_KEYS}
+        self.masks = output_mask_names()
+        self.step_keys = _with_masks(self.STEP_KEYS, self.masks)
+        self.count_keys = _with_masks(self.COUNT_KEYS, self.masks)
+        self.frame_arrays = _with_masks(self.FRAME_ARRAYS, self.masks)
+        self.steps: dict[str, list] = {k: [] for k in self.step_keys}
         self.lines: dict[str, dict[str, list]] = {
             name: {"normal_effective": [], "tangential": [], "pore_pressure": [], "force": []}
             for name in line_names}
         self.frames: dict[str, list] = {k: [] for k in (
-            *self.FRAME_ARRAYS, "water_table", "contact_disk", "contact_other", "contact_end",
+            *self.frame_arrays, "water_table", "contact_disk", "contact_other", "contact_end",
             "contact_normal_force", "contact_tangential_force", "contact_bonded")}
         self.events: dict[str, list] = {k: [] for k in EVENT_KEYS}
         self.disk_id = np.arange(n_disks)
@@ -185,7 +191,7 @@ class Recorder:
         row["max_overlap"].append(stats.max_overlap)
         row["n_contacts"].append(stats.n_contacts)
         row["n_bonds"].append(stats.n_bonds)
-        for name in OUTPUT_MASKS:
+        for name in self.masks:
             row[f"n_{name}"].append(int(np.count_nonzero(masks[name])))
         row["work_gravity"].append(float(sim.load_work.get("Gravity", 0.0)))
         row["work_loads"].append(stats.load_work)
@@ -213,7 +219,7 @@ class Recorder:
         fr["velocity"].append(self._full(disks.v))
         fr["spin"].append(self._full(disks.omega))
         fr["displacement"].append(self._full(sim.displacement()))
-        for name in OUTPUT_MASKS:
+        for name in self.masks:
             fr[name].append(self._full(np.asarray(masks[name], np.uint8), fill=0))
         fr["water_level"].append(scene.water_level())
         fr["water_table"].append(water_surface(scene.water, sim.t, _x_range(scene)))
@@ -238,14 +244,14 @@ class Recorder:
     def datasets(self, scene: RunScene) -> dict[str, np.ndarray]:
         out: dict[str, np.ndarray] = {}
         for k, v in self.steps.items():
-            dtype = bool if k == "converged" else (np.int32 if k in self.COUNT_KEYS else float)
+            dtype = bool if k == "converged" else (np.int32 if k in self.count_keys else float)
             out[f"series/{k}"] = np.asarray(v, dtype)
         for name, d in self.lines.items():
             for k, v in d.items():
                 out[f"series/lines/{name}/{k}"] = (np.asarray(v, float).reshape(-1, 2)
                                                    if k == "force" else np.asarray(v, float))
         fr = self.frames
-        for k in self.FRAME_ARRAYS:
+        for k in self.frame_arrays:
             out[f"frames/{k}"] = np.asarray(fr[k])
         out["frames/water_table"] = np.asarray(fr["water_table"], float).reshape(
             len(fr["time"]), -1, 2)
@@ -263,6 +269,11 @@ class Recorder:
             out[f"events/bond_break_{k}"] = np.asarray(ev[k], np.int32)
         out.update(tables(scene))
         return out
+
+
+def _with_masks(keys: tuple[str, ...], masks: tuple[str, ...]) -> tuple[str, ...]:
+    """``keys`` with each one holding ``{mask}`` repeated once per mask name, in place."""
+    return tuple(k.format(mask=m) for k in keys for m in (masks if "{mask}" in k else ("",)))
 
 
 def _x_range(scene: RunScene) -> tuple[float, float]:

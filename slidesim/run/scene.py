@@ -10,7 +10,7 @@ from typing import Any, Callable
 import numpy as np
 
 from slidesim.errors import InputError
-from slidesim.io.result_layout import OUTPUT_MASKS
+from slidesim.loads.triggers import output_mask_names
 
 
 @dataclass
@@ -40,7 +40,7 @@ class RunScene:
     resultant on a line, or None (0); the effective normal and tangential resultants are the
     contact resultants (``sim.line_resultant``); masks: callables ``sim → {mask name: (n,)
     bool}``, the sources of the per-disk output masks
-    (:data:`slidesim.io.result_layout.OUTPUT_MASKS`; a case's scene: its triggers'
+    (:func:`slidesim.loads.triggers.output_masks`; a case's scene: its triggers'
     :meth:`~slidesim.loads.base.Trigger.output_masks` and its line strengths' weakened disks);
     lines: name → (role, (k, 2) points); domain_names: names of the disk groups in order.
     """
@@ -68,16 +68,17 @@ class RunScene:
         return {"scene": self.rebuild_id, "case": self.case_identity}
 
     def output_masks(self) -> dict[str, np.ndarray]:
-        """(n,) bool for each of :data:`~slidesim.io.result_layout.OUTPUT_MASKS`, the current
-        disks: what the sources in ``masks`` give, OR-ed by name (False where none names it)."""
+        """(n,) bool for each registered output mask
+        (:func:`~slidesim.loads.triggers.output_masks`), the current disks: what the sources
+        in ``masks`` give, OR-ed by name (False where none names it)."""
         n = self.sim.disks.n
-        out = {name: np.zeros(n, bool) for name in OUTPUT_MASKS}
+        names = output_mask_names()
+        out = {name: np.zeros(n, bool) for name in names}
         for source in self.masks:
             for name, mask in source(self.sim).items():
                 if name not in out:
-                    raise KeyError(f"output mask {name!r} is not in io.result_layout."
-                                   f"OUTPUT_MASKS {OUTPUT_MASKS}: add it there, with its fields "
-                                   f"frames/{name} and series/n_{name}")
+                    raise KeyError(f"output mask {name!r} is not registered {names}: declare it "
+                                   "in its trigger's masks (slidesim.loads.base.OutputMask)")
                 out[name] |= np.asarray(mask, bool)
         return out
 

@@ -11,7 +11,7 @@ import pytest
 
 from slidesim.errors import InputError
 
-from slidesim.io.hdf5 import FIELDS, ROOT_ATTRS, field_for, read_result
+from slidesim.io.hdf5 import ROOT_ATTRS, field_for, fields, read_result
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -37,7 +37,7 @@ def test_every_dataset_is_registered_and_described(tiny_result):
         assert attrs["description"] == spec.description and spec.description, name
 
 
-@pytest.mark.parametrize("spec", FIELDS, ids=[f.path for f in FIELDS])
+@pytest.mark.parametrize("spec", fields(), ids=[f.path for f in fields()])
 def test_every_registered_field_is_written(tiny_result, spec):
     found, _ = _datasets(tiny_result.result_path)
     names = [spec.path.replace("{line}", line) for line in ("SR", "BF", "SS", "HS")]
@@ -46,12 +46,15 @@ def test_every_registered_field_is_written(tiny_result, spec):
 
 
 def test_every_output_mask_has_its_frames_and_its_count():
-    from slidesim.io.result_layout import OUTPUT_MASKS
+    from slidesim.loads.triggers import output_masks
 
-    shapes = {spec.path: spec.shape for spec in FIELDS}
-    for name in OUTPUT_MASKS:
-        assert shapes.get(f"frames/{name}") == "(f, n)", name
-        assert shapes.get(f"series/n_{name}") == "(s,)", name
+    specs = {spec.path: spec for spec in fields()}
+    assert [m.name for m in output_masks()] == ["submerged", "weakened"]
+    for mask in output_masks():
+        assert specs[f"frames/{mask.name}"].shape == "(f, n)", mask.name
+        assert specs[f"frames/{mask.name}"].description == mask.frames
+        assert specs[f"series/n_{mask.name}"].shape == "(s,)", mask.name
+        assert specs[f"series/n_{mask.name}"].description == mask.series
 
 
 def test_root_attributes(tiny_result):

@@ -6,12 +6,13 @@ from __future__ import annotations
 from pathlib import Path
 from types import SimpleNamespace
 
+import h5py
 import numpy as np
 import pytest
 
 from slidesim.case import load_case
 from slidesim.loads import triggers
-from slidesim.loads.base import Trigger
+from slidesim.loads.base import OutputMask, Trigger
 
 TINY_CASE = Path(__file__).resolve().parents[1] / "io" / "data" / "tiny_case.yaml"
 
@@ -66,12 +67,17 @@ class Push:
         force += self.force[None, :]
 
 
+PUSHED = OutputMask("pushed", frames="1 where the dummy trigger pushes the disk.",
+                    series="Disks the dummy trigger pushes.")
+
+
 class DummyTrigger(Trigger):
     """A test-only trigger: active in every case (the schema has no key for it), a load and a
-    hook, finished at 0.8 s, a bound on adaptive steps and an output mask (every other disk
-    counts as weakened)."""
+    hook, finished at 0.8 s, a bound on adaptive steps, a mask of its own (``pushed``: the
+    first ten disks) and a share of an existing one (every other disk counts as weakened)."""
 
     name = "dummy"
+    masks = (PUSHED,)
 
     def __init__(self):
         self.hook_calls = 0
@@ -99,7 +105,7 @@ class DummyTrigger(Trigger):
 
     def output_masks(self, installed, sim):
         assert installed is self.loads[-1]  # what install returned
-        return {"weakened": np.arange(sim.disks.n) % 2 == 0}
+        return {"weakened": np.arange(sim.disks.n) % 2 == 0, "pushed": np.arange(sim.disks.n) < 10}
 
 
 def test_a_registered_trigger_is_installed_and_run_by_the_same_loop(tmp_path, monkeypatch):
@@ -128,3 +134,29 @@ def test_a_registered_trigger_is_installed_and_run_by_the_same_loop(tmp_path, mo
     assert np.all(res["frames/weakened"][:, every_other] == 1)
     np.testing.assert_array_equal(res["frames/weakened"][0], every_other)  # none slipped yet
     assert np.all(res["series/n_weakened"] >= every_other.sum())
+    pushed = np.arange(len(res["disks/radius"])) < 10  # its own mask: declared only in the
+    np.testing.assert_array_equal(res["frames/pushed"][-1], pushed)  # trigger, no edit in io/
+    assert np.all(res["series/n_pushed"] == 10)
+    with h5py.File(result.result_path) as f:
+        assert f["frames/pushed"].attrs["description"] == PUSHED.frames
+        assert f["series/n_pushed"].attrs["units"] == "1"
+        assert f["series/n_pushed"].attrs["description"] == PUSHED.series
+
+
+def test_a_trigger_s_mask_reaches_the_output_registry_without_an_edit_in_io(monkeypatch):
+    """The registry of result.h5 (and so docs/outputs.md, the writer's checks, the tables and
+    the VTK point data) takes the masks from the triggers: registering one is enough."""
+    from slidesim.io import result_layout
+
+    assert "frames/pushed" not in [f.path for f in result_layout.fields()]
+    monkeypatch.setitem(triggers.TRIGGERS, "dummy", DummyTrigger())
+    assert triggers.output_mask_names() == ("submerged", "pushed", "weakened")
+    paths = [f.path for f in result_layout.fields()]
+    assert paths.index("frames/pushed") == paths.index("frames/submerged") + 1
+    assert paths.index("series/n_pushed") == paths.index("series/n_submerged") + 1
+    spec = result_layout.field_for("frames/pushed")
+    assert (spec.units, spec.shape, spec.description) == ("1", "(f, n)", PUSHED.frames)
+    assert "`series/n_pushed` | 1 | (s,) | Disks the dummy trigger pushes." in \
+        result_layout.registry_markdown()
+    io_sources = Path(result_layout.__file__).parent.glob("*.py")
+    assert not any("pushed" in path.read_text(encoding="utf-8") for path in io_sources)
