@@ -239,8 +239,8 @@ def solve_contacts(sim, v_free, omega_free, line_v_free, line_v_minus, restituti
         c.i, c.j, c.kind, c.normal, c.impulse, c.mu_s, c.mu_r, roll_length, tensile,
         np.empty(nc), np.empty(nc), np.empty(nc), np.empty(nc, np.bool_), np.empty(nc),
         np.empty(nc), np.empty(nc))
-    nlgs.prepare_local_problems(problems, bodies, disks.v, disks.omega, line_v_minus, c.gap,
-                                bonded, restitution, sim.dt, sim.theta)
+    start = nlgs.StepStart(disks.v, disks.omega, line_v_minus, c.gap, bonded, restitution)
+    nlgs.prepare_local_problems(problems, bodies, start, sim.dt, sim.theta)
     settings = sim.solver
     tolerance = step_tolerance(settings, disks.v)
     if settings.method == "mprgp":  # warm start inside: the free velocities stay free here

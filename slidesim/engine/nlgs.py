@@ -86,10 +86,27 @@ class SolverParams(NamedTuple):
     relaxation: float  # ω of the projected over-relaxation; 1: plain Gauss–Seidel
 
 
+class StepStart(NamedTuple):
+    """What the local problems are prepared from besides the contacts and the free velocities:
+    the velocities at the start of the step and each contact's gap, bond and restitution."""
+
+    v: np.ndarray  # (n, 2) m/s, v⁻
+    omega: np.ndarray  # (n,) rad/s, ω⁻
+    line_v: np.ndarray  # (nb, 2) m/s, the line bodies' v⁻
+    gap: np.ndarray  # (c,) m, signed gap at the start of the step
+    bonded: np.ndarray  # (c,) bool, the contact holds an intact bond
+    restitution: np.ndarray  # (c, 3) ρ_n, ρ_t, ρ_w (2.39, 2.65)
+
+
 @njit(cache=True)
-def _prepare(i, j, kind, normal, impulse, inv_mn, inv_mt, inv_mr, u_min, ut_target, w_target,
-             active, v, omega, inv_mass, inv_inertia, r, line_inv_mass, line_v, seg_body,
-             v_minus, omega_minus, line_v_minus, gap, bonded, rest, dt, theta):
+def _prepare(p, b, start, dt, theta):
+    i, j, kind, normal, impulse = p.i, p.j, p.kind, p.normal, p.impulse
+    inv_mn, inv_mt, inv_mr = p.inv_mn, p.inv_mt, p.inv_mr
+    u_min, ut_target, w_target, active = p.u_min, p.ut_target, p.w_target, p.active
+    v, inv_mass, inv_inertia, r = b.v, b.inv_mass, b.inv_inertia, b.r
+    line_inv_mass, line_v, seg_body = b.line_inv_mass, b.line_v, b.seg_body
+    v_minus, omega_minus, line_v_minus = start.v, start.omega, start.line_v
+    gap, bonded, rest = start.gap, start.bonded, start.restitution
     for c in range(i.shape[0]):
         a = i[c]
         o = j[c]
@@ -139,12 +156,13 @@ def _prepare(i, j, kind, normal, impulse, inv_mn, inv_mt, inv_mr, u_min, ut_targ
             impulse[c, 2] = 0.0
 
 
-def prepare_local_problems(p, b, v_minus, omega_minus, line_v_minus, gap, bonded, rest,
-                           dt, theta):
+def prepare_local_problems(p, b, start, dt, theta):
     """Effective masses (2.33, 2.35, 2.61), targets and activity of every contact.
 
-    ``b`` holds the free velocities; ``v_minus``… the velocities at the start of the step.
-    ``rest`` is (c, 3): restitution coefficients ρ_n, ρ_t, ρ_w (2.39, 2.65).
+    ``p``: the :class:`LocalProblems` (their masses, targets and ``active`` are written);
+    ``b``: the :class:`Bodies` with the free velocities; ``start``: the :class:`StepStart`
+    (velocities at the start of the step, gaps, bonds, restitution ρ_n, ρ_t, ρ_w);
+    ``dt`` (s), ``theta``: the θ-scheme's.
 
     Normal target: without restitution the end-of-step gap of the θ-scheme may close but not
     become negative, u_n⁺ ≥ −max(g + Δt(1−θ)u_n⁻, 0)/(θΔt) (an existing overlap is not pushed
@@ -152,10 +170,7 @@ def prepare_local_problems(p, b, v_minus, omega_minus, line_v_minus, gap, bonded
     step is active and ū_n = u_n⁺ + ρ_n u_n⁻ ≥ 0 (2.39); a bonded contact keeps its distance,
     ū_n = 0 while N > −N_a (2.70).
     """
-    _prepare(p.i, p.j, p.kind, p.normal, p.impulse, p.inv_mn, p.inv_mt, p.inv_mr, p.u_min,
-             p.ut_target, p.w_target, p.active, b.v, b.omega, b.inv_mass, b.inv_inertia, b.r,
-             b.line_inv_mass, b.line_v, b.seg_body, v_minus, omega_minus, line_v_minus, gap,
-             bonded, rest, dt, theta)
+    _prepare(p, b, start, dt, theta)
 
 
 @njit(cache=True)
@@ -284,8 +299,10 @@ def sweep_range(order, start, stop, rows, backward, relax):
 
 
 @njit(cache=True)
-def _warm_start(i, j, kind, normal, impulse, active, v, omega, inv_mass, inv_inertia, r,
-                line_v, line_inv_mass, seg_body):
+def _warm_start(p, b):
+    i, j, kind, normal, impulse, active = p.i, p.j, p.kind, p.normal, p.impulse, p.active
+    v, omega, inv_mass, inv_inertia, r = b.v, b.omega, b.inv_mass, b.inv_inertia, b.r
+    line_v, line_inv_mass, seg_body = b.line_v, b.line_inv_mass, b.seg_body
     for c in range(i.shape[0]):
         if not active[c]:
             continue
@@ -312,9 +329,10 @@ def _warm_start(i, j, kind, normal, impulse, active, v, omega, inv_mass, inv_ine
 
 
 def warm_start(p, b):
-    """Apply the warm-start impulses (previous step's, matched by pair key) to the velocities."""
-    _warm_start(p.i, p.j, p.kind, p.normal, p.impulse, p.active, b.v, b.omega, b.inv_mass,
-                b.inv_inertia, b.r, b.line_v, b.line_inv_mass, b.seg_body)
+    """Apply the warm-start impulses (previous step's, matched by pair key) of the active
+    contacts of ``p`` (:class:`LocalProblems`) to the velocities of ``b`` (:class:`Bodies`,
+    updated in place)."""
+    _warm_start(p, b)
 
 
 @njit(cache=True)
