@@ -15,10 +15,18 @@ MODULES = (
     "slidesim.case.cache_key",
     "slidesim.case.loader",
     "slidesim.case.problems",
+    "slidesim.loads.base",
+    "slidesim.loads.triggers",
 )
+"""Modules whose examples need neither the engine nor the result file's libraries."""
+
+ENGINE_MODULES = (
+    "slidesim.simulation",
+)
+"""Modules whose examples step a simulation (numba kernels)."""
 
 
-@pytest.mark.parametrize("name", MODULES)
+@pytest.mark.parametrize("name", MODULES + ENGINE_MODULES)
 def test_the_docstring_examples_run(name):
     module = importlib.import_module(name)
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS, report=True)
@@ -27,8 +35,8 @@ def test_the_docstring_examples_run(name):
 
 
 def test_the_examples_run_without_the_engine():
-    """The case layer's examples need neither numba nor the figures' and result file's
-    libraries (as ``slidesim check`` does not)."""
+    """The case layer's and the loads' examples need neither numba nor the figures' and result
+    file's libraries (as ``slidesim check`` does not)."""
     import subprocess
     import sys
 

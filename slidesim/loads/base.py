@@ -27,7 +27,15 @@ class Load(Protocol):
 
 
 class Gravity:
-    """Weight m g of every disk; ``g`` in m/s² (default :data:`DOWNWARD_GRAVITY`)."""
+    """Weight m g of every disk; ``g`` in m/s² (default :data:`DOWNWARD_GRAVITY`).
+
+    >>> from types import SimpleNamespace
+    >>> sim = SimpleNamespace(disks=SimpleNamespace(mass=np.array([2.0, 0.5])))  # kg
+    >>> force, torque = np.zeros((2, 2)), np.zeros(2)
+    >>> Gravity().apply(sim, 0.0, force, torque)
+    >>> force.tolist()  # N
+    [[0.0, -19.62], [0.0, -4.905]]
+    """
 
     def __init__(self, g=DOWNWARD_GRAVITY):
         self.g = np.asarray(g, float)
@@ -42,6 +50,15 @@ class DiskForces:
     ``indices`` selects the disks (an index array or a boolean mask); ``force`` is (2,) or
     (k, 2); ``torque`` a scalar or (k,). Indices refer to the disks when the load is created;
     removing disks (erosion) remaps them through :meth:`remap`.
+
+    >>> push = DiskForces([True, False, True], force=(10.0, 0.0), torque=2.0)
+    >>> force, torque = np.zeros((3, 2)), np.zeros(3)
+    >>> push.apply(None, 0.0, force, torque)
+    >>> force[:, 0].tolist(), torque.tolist()
+    ([10.0, 0.0, 10.0], [2.0, 0.0, 2.0])
+    >>> push.remap(np.array([-1, 0, 1]))  # disk 0 removed: disk 2 is now disk 1
+    >>> push.indices.tolist()
+    [1]
     """
 
     def __init__(self, indices, force=(0.0, 0.0), torque=0.0):
