@@ -1,6 +1,6 @@
 """Generate docs/case-schema.md from the pydantic models of slidesim.case (the package).
 
-Run ``python docs/gen_case_schema.py`` after changing a model; tests/test_case.py checks that the
+Run ``python docs/gen_case_schema.py`` after changing a model; tests/case/test_case.py checks that the
 committed file is up to date (``render()`` equals the file's text).
 """
 

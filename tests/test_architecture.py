@@ -68,3 +68,12 @@ def test_docs_architecture_shows_the_current_graph():
 def test_every_module_has_a_layer():
     for module in graph.modules():
         assert graph.layer_of(module) in graph.LAYERS
+
+
+def test_the_tests_mirror_the_package_s_folders():
+    """Every subpackage with modules of its own (engine/, case/, run/, ...) has its folder of
+    tests of the same name (STYLE 12)."""
+    packages = sorted(init.parent.name for init in (ROOT / "slidesim").glob("*/__init__.py")
+                      if any(p.name != "__init__.py" for p in init.parent.glob("*.py")))
+    assert len(packages) >= 9
+    assert [name for name in packages if not list((ROOT / "tests" / name).glob("test_*.py"))] == []

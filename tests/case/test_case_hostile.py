@@ -13,7 +13,7 @@ from click.testing import CliRunner
 from slidesim.case import CaseError, load_case
 from slidesim.cli import main
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SECTION = ROOT / "cases" / "jiufengershan" / "section.geojson"
 
 CASE = """\

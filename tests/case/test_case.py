@@ -24,7 +24,7 @@ from slidesim.case import (
 from slidesim.cli_check import check_command
 from slidesim.yaml_input import load_yaml
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CASES = ROOT / "cases"
 JIU = CASES / "jiufengershan"
 BUNDLED = sorted(JIU.glob("*.yaml"))      # full, quick and their variants

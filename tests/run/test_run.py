@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TINY = ROOT / "tests" / "io" / "tiny.py"
 sys.path.insert(0, str(ROOT / "tests" / "io"))
 
@@ -161,7 +161,7 @@ def test_case_identity_ignores_comments_but_not_content():
     from slidesim.case import parse_case
     from slidesim.run import case_identity
 
-    path = Path(__file__).parent.parent / "cases" / "jiufengershan" / "quick.yaml"
+    path = ROOT / "cases" / "jiufengershan" / "quick.yaml"
     text = path.read_text()
 
     def identity(t):
