@@ -2,6 +2,7 @@
 
 Example: a disk of 0.5 m at rest on a floor, whose normal resultant is then its weight (N):
 
+>>> from slidesim.loads.base import GRAVITY_M_S2
 >>> from slidesim.simulation import Simulation, SolverSettings
 >>> sim = Simulation(dt=1e-3, solver=SolverSettings(tolerance=1e-4))
 >>> sim.add_domain("sand", mu_s=0.5), sim.add_line("floor", [(-5, 0), (5, 0)])
@@ -10,7 +11,7 @@ Example: a disk of 0.5 m at rest on a floor, whose normal resultant is then its 
 >>> sim.add_disks("sand", x=[(0, 0.5)], r=0.5)
 slice(0, 1, None)
 >>> stats = sim.run(duration=1.0)
->>> round(float(sim.line_resultant("floor").normal / (sim.disks.mass[0] * 9.81)), 6)
+>>> round(float(sim.line_resultant("floor").normal / (sim.disks.mass[0] * GRAVITY_M_S2)), 6)
 1.0
 
 Everything the solver sees is in the struct-of-arrays containers of :mod:`slidesim.state`;
