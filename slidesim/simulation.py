@@ -1,18 +1,20 @@
 """The Python API: build a scene in code, step or run it, read state, contacts and line forces.
 
-Example::
+Example: a disk of 0.5 m at rest on a floor, whose normal resultant is then its weight (N):
 
-    from slidesim.simulation import Simulation, SolverSettings
-    sim = Simulation(dt=1e-3, solver=SolverSettings(tolerance=1e-4))
-    sim.add_domain("sand", mu_s=0.5)
-    sim.add_line("floor", [(-5, 0), (5, 0)], )
-    sim.set_interaction("sand", "floor", mu_s=0.3)
-    sim.add_disks("sand", x=[(0, 0.5)], r=0.5)
-    sim.run(duration=1.0)
-    print(sim.line_resultant("floor").normal)   # N, the weight of the disk
+>>> from slidesim.loads.base import GRAVITY_M_S2
+>>> from slidesim.simulation import Simulation, SolverSettings
+>>> sim = Simulation(dt=1e-3, solver=SolverSettings(tolerance=1e-4))
+>>> sim.add_domain("sand", mu_s=0.5), sim.add_line("floor", [(-5, 0), (5, 0)])
+(0, 0)
+>>> sim.set_interaction("sand", "floor", mu_s=0.3)
+>>> sim.add_disks("sand", x=[(0, 0.5)], r=0.5)
+slice(0, 1, None)
+>>> stats = sim.run(duration=1.0)
+>>> round(float(sim.line_resultant("floor").normal / (sim.disks.mass[0] * GRAVITY_M_S2)), 6)
+1.0
 
-Everything the solver sees is in the struct-of-arrays containers of :mod:`slidesim.state`;
-one step is the list of phases in :mod:`slidesim.step`.
+The solver's state: the struct-of-arrays of :mod:`slidesim.state`; a step: :mod:`slidesim.step`.
 """
 
 from __future__ import annotations
@@ -102,8 +104,8 @@ class Simulation:
         gravity: (2,) m/s², added as a :class:`~slidesim.loads.base.Gravity` load (None: none).
         periodic_x: (x0, x1) m, the period in x, or None.
         alert_distance: m, candidate pairs have gap below it; default 0.1 × the smallest radius,
-            enlarged automatically to 2.5 Δt × the largest speed (no pair may cross it in a
-            step) and to the reach of the intact bonds.
+            enlarged to 2.5 Δt × the largest speed (no pair crosses it in a step) and to the
+            intact bonds' reach.
         max_velocity: m/s, a speed above it is reported as divergence.
         default_interaction: the interaction of pairs not set explicitly.
     """
@@ -357,13 +359,13 @@ class Simulation:
 
     def line_resultants(self, names) -> dict[str, LineResultant]:
         """:meth:`line_resultant` of each named line (the segments' frames computed once)."""
-        normals, tangents, out = self.segments.normals(), self.segments.tangents(), {}
+        force, out = self.segment_force, {}  # N, on each segment
+        normal = np.einsum("ij,ij->i", force, self.segments.normals())
+        tangential = np.einsum("ij,ij->i", force, self.segments.tangents())
         for name in names:
             sel = self.segments.body == self.line_index(name)
-            f = self.segment_force[sel]
-            out[name] = LineResultant(f.sum(axis=0),
-                                      float(-np.sum(np.einsum("ij,ij->i", f, normals[sel]))),
-                                      float(np.sum(np.einsum("ij,ij->i", f, tangents[sel]))))
+            out[name] = LineResultant(force[sel].sum(axis=0), float(-np.sum(normal[sel])),
+                                      float(np.sum(tangential[sel])))
         return out
 
     def kinetic_energy(self) -> float:

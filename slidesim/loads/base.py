@@ -27,7 +27,15 @@ class Load(Protocol):
 
 
 class Gravity:
-    """Weight m g of every disk; ``g`` in m/s² (default :data:`DOWNWARD_GRAVITY`)."""
+    """Weight m g of every disk; ``g`` in m/s² (default :data:`DOWNWARD_GRAVITY`).
+
+    >>> from types import SimpleNamespace
+    >>> sim = SimpleNamespace(disks=SimpleNamespace(mass=np.array([2.0, 0.5])))  # kg
+    >>> force, torque = np.zeros((2, 2)), np.zeros(2)
+    >>> Gravity().apply(sim, 0.0, force, torque)
+    >>> force.tolist()  # N
+    [[0.0, -19.62], [0.0, -4.905]]
+    """
 
     def __init__(self, g=DOWNWARD_GRAVITY):
         self.g = np.asarray(g, float)
@@ -42,6 +50,15 @@ class DiskForces:
     ``indices`` selects the disks (an index array or a boolean mask); ``force`` is (2,) or
     (k, 2); ``torque`` a scalar or (k,). Indices refer to the disks when the load is created;
     removing disks (erosion) remaps them through :meth:`remap`.
+
+    >>> push = DiskForces([True, False, True], force=(10.0, 0.0), torque=2.0)
+    >>> force, torque = np.zeros((3, 2)), np.zeros(3)
+    >>> push.apply(None, 0.0, force, torque)
+    >>> force[:, 0].tolist(), torque.tolist()
+    ([10.0, 0.0, 10.0], [2.0, 0.0, 2.0])
+    >>> push.remap(np.array([-1, 0, 1]))  # disk 0 removed: disk 2 is now disk 1
+    >>> push.indices.tolist()
+    [1]
     """
 
     def __init__(self, indices, force=(0.0, 0.0), torque=0.0):
@@ -67,6 +84,20 @@ class DiskForces:
 
 
 # -------------------------------------------------------------------------------------- triggers
+@dataclass(frozen=True)
+class OutputMask:
+    """A per-disk flag a run records, declared by the trigger (or load) that gives it: the
+    datasets ``frames/<name>`` (f, n), 1 where the flag is set, and ``series/n_<name>`` (s,),
+    the count per step, with their descriptions (the output registry,
+    :func:`slidesim.io.result_layout.fields`, builds both entries from this)."""
+
+    name: str
+    frames: str
+    """Description of ``frames/<name>``: what a 1 means (a sentence, ending with a period)."""
+    series: str
+    """Description of ``series/n_<name>``: what is counted (a sentence, ending with a period)."""
+
+
 @dataclass
 class InstalledTriggers:
     """What installing a case's triggers gives the run (:func:`slidesim.loads.triggers.install`).
@@ -92,7 +123,8 @@ class Trigger:
     ``case.triggers.<name>``), its installation on the simulation (:meth:`install`: add a load,
     a hook, ...), the time it has finished (:meth:`end_time`: the stop criterion waits for it),
     the longest time step it allows an adaptive run (:meth:`longest_step`), the per-disk masks
-    it adds to the outputs (:meth:`output_masks`) and its spec's cross-checks against the rest
+    it declares (:attr:`masks`) and gives (:meth:`output_masks`) to the outputs and its spec's
+    cross-checks against the rest
     of the case (:meth:`check`). The run iterates
     :data:`slidesim.loads.triggers.TRIGGERS`; a new trigger is its spec in the case schema
     (:mod:`slidesim.case.triggers`), one module in ``loads/`` and one line in the registry.
@@ -100,6 +132,10 @@ class Trigger:
 
     name: str = ""
     """Key of the trigger's spec under ``triggers:`` in a case file, and in the registry."""
+
+    masks: tuple[OutputMask, ...] = ()
+    """The per-disk masks the trigger declares; :meth:`output_masks` gives their values. The
+    output registry takes them from here (:func:`slidesim.loads.triggers.output_masks`)."""
 
     def spec(self, case) -> Any:
         """The trigger's spec in ``case``; None when the case does not use it."""
@@ -128,7 +164,7 @@ class Trigger:
 
     def output_masks(self, installed, sim) -> dict[str, np.ndarray]:
         """The per-disk masks the trigger adds to the run's outputs, for the current disks of
-        ``sim``: mask name (one of :data:`slidesim.io.result_layout.OUTPUT_MASKS`) → (n,) bool;
+        ``sim``: mask name (one of :data:`masks`, or another registered mask) → (n,) bool;
         ``installed`` is what :meth:`install` returned. The run ORs the masks of every trigger
         by name; a mask no trigger gives is all False. None by default."""
         return {}
