@@ -302,12 +302,8 @@ def figure_files() -> tuple[str, ...]:
     return tuple(f"{name}.{fmt}" for name in FIGURES for fmt in FORMATS)
 
 
-def make_figures(result, out_dir, only=None, formats=DEFAULT_FORMATS) -> list[Path]:
-    """Write the figures of a run (``only``: some of :data:`FIGURES`, default all) into
-    ``out_dir`` in ``formats``; returns their paths, PNGs first."""
-    from slidesim.io.hdf5 import read_result
-
-    res = result if hasattr(result, "data") else read_result(result)
+def _chosen(only, formats) -> list[str]:
+    """The names of the figures ``only`` picks (default all), checked with ``formats``."""
     names = list(FIGURES) if not only else list(only)
     unknown = [n for n in names if n not in FIGURES]
     bad = [f for f in formats if f not in FORMATS]
@@ -315,7 +311,31 @@ def make_figures(result, out_dir, only=None, formats=DEFAULT_FORMATS) -> list[Pa
         raise ValueError(f"unknown figure(s) {', '.join(unknown)} or format(s) "
                          f"{', '.join(bad) or '(none)'}: choose from {', '.join(FIGURES)} "
                          f"and {', '.join(FORMATS)}")
+    return names
+
+
+def _in_order(paths, names: list[str]) -> list[Path]:
+    """``paths`` PNGs first, each format in the order of ``names``."""
+    return sorted(paths, key=lambda p: (p.suffix != ".png", names.index(p.stem)))
+
+
+def figure_paths(out_dir, only=None, formats=DEFAULT_FORMATS) -> list[Path]:
+    """The paths :func:`make_figures` writes for these arguments, in the order it returns
+    them, without drawing anything: a run lists them in ``result.h5`` before the figures,
+    which are drawn from that file, exist."""
+    names = _chosen(only, formats)
+    out = Path(out_dir)
+    return _in_order([out / f"{name}.{fmt}" for name in names for fmt in formats], names)
+
+
+def make_figures(result, out_dir, only=None, formats=DEFAULT_FORMATS) -> list[Path]:
+    """Write the figures of a run (``only``: some of :data:`FIGURES`, default all) into
+    ``out_dir`` in ``formats``; returns their paths, PNGs first (:func:`figure_paths`)."""
+    from slidesim.io.hdf5 import read_result
+
+    names = _chosen(only, formats)
+    res = result if hasattr(result, "data") else read_result(result)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = [p for name in names for p in FIGURES[name](res, out / f"{name}.png", formats)]
-    return sorted(paths, key=lambda p: (p.suffix != ".png", names.index(p.stem)))
+    return _in_order(paths, names)

@@ -227,7 +227,13 @@ def export_vtk_series(result_path, out_dir, every: int = 1) -> VtkExport:
         written.append(out / pvd_name)
     write_text(out / SCRIPT_NAME, paraview_script(layers, res.line_names))
     written.append(out / SCRIPT_NAME)
-    return VtkExport(out / SERIES["frame"], len(picks), tuple(written))
+    return VtkExport(series_path(out), len(picks), tuple(written))
+
+
+def series_path(out_dir) -> Path:
+    """The disks' ``result.pvd`` that :func:`export_vtk` writes into ``out_dir``, known before
+    the export (a run lists it in ``result.h5``, from which the series is made)."""
+    return Path(out_dir) / SERIES["frame"]
 
 
 def export_vtk(result_path, out_dir, every: int = 1) -> Path:

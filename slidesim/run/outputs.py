@@ -41,6 +41,30 @@ def _write_diverged_outputs(scene: RunScene, recorder: "Recorder", out: Path, wa
                                                    ensure_ascii=False))
 
 
+def _planned_paths(out: Path, vtk: bool, figures: bool) -> tuple[list[Path], Path | None]:
+    """The figures (``figures/``, PNGs first) and the VTK series (``vtk/result.pvd``) a run
+    writes into ``out``: [] and None for those turned off."""
+    fig_paths: list[Path] = []
+    if figures:
+        from slidesim.io.run_figures import figure_paths
+
+        fig_paths = figure_paths(out / "figures")
+    vtk_path = None
+    if vtk:
+        from slidesim.io.vtk import series_path
+
+        vtk_path = series_path(out / "vtk")
+    return fig_paths, vtk_path
+
+
+def _same_paths(written: list[Path], planned: list[Path], what: str) -> None:
+    """Refuse outputs other than those result.h5 lists (a defect of the planning, never
+    silent)."""
+    if list(written) != list(planned):
+        raise RuntimeError(f"the {what} written ({', '.join(map(str, written))}) are not those "
+                           f"listed in result.h5 ({', '.join(map(str, planned))})")
+
+
 def _write_outputs(scene: RunScene, recorder: Recorder, out: Path, status: str, wall: float,
                    steps_done: int, vtk: bool, figures: bool, extra: dict) -> RunResult:
     from slidesim.io.hdf5 import write_result
@@ -58,29 +82,24 @@ def _write_outputs(scene: RunScene, recorder: Recorder, out: Path, status: str, 
     summary.update(finite(extra))
     result_path = out / RESULT_NAME
     summary["result_file"] = str(result_path)
-    fig_paths: list[Path] = []
-    vtk_path = None
-    summary["figures"] = []
-    summary["vtk"] = None
+    # figures and VTK are drawn from result.h5, which lists them: their paths are known first,
+    # so the file is written once, complete
+    fig_paths, vtk_path = _planned_paths(out, vtk, figures)
+    summary["figures"] = [str(p) for p in fig_paths]
+    summary["vtk"] = None if vtk_path is None else str(vtk_path)
     attrs = {"slidesim_version": __version__, "case_text": scene.case_text,
              "case_path": scene.case_path, "dt_s": sim.dt, "status": status,
-             "description": "slidesim landslide run: frames, per-step series, line resultants"}
-    # figures and VTK read the result file, so write it first, then again with their paths
-    attrs["summary_json"] = json.dumps(summary, allow_nan=False)
+             "description": "slidesim landslide run: frames, per-step series, line resultants",
+             "summary_json": json.dumps(summary, allow_nan=False)}
     write_result(result_path, data, attrs)
     if figures:
         from slidesim.io.run_figures import make_figures
 
-        fig_paths = make_figures(result_path, out / "figures")
-        summary["figures"] = [str(p) for p in fig_paths]
+        _same_paths(make_figures(result_path, out / "figures"), fig_paths, "figures")
     if vtk:
         from slidesim.io.vtk import export_vtk
 
-        vtk_path = export_vtk(result_path, out / "vtk")
-        summary["vtk"] = str(vtk_path)
-    if figures or vtk:
-        attrs["summary_json"] = json.dumps(summary, allow_nan=False)
-        write_result(result_path, data, attrs)
+        _same_paths([export_vtk(result_path, out / "vtk")], [vtk_path], "VTK series")
     write_text(out / SUMMARY_NAME, json.dumps(summary, indent=2, allow_nan=False,
                                                ensure_ascii=False))
     return RunResult(out, result_path, summary, status, fig_paths, vtk_path)
