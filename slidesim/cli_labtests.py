@@ -106,7 +106,7 @@ def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, st
             log.info(f"seed {k}: sample ν = {sample.solid_fraction:.3f}, Z = "
                      f"{rep.coordination:.2f} (non-rattlers {rep.coordination_nonrattler:.2f}), "
                      f"static criterion {'reached' if rep.reached else 'NOT reached'} at "
-                     f"t = {rep.total_time_s:.2f} s")
+                     f"t = {rep.time_s:.2f} s")
         series = run_series(sample, p, mu_s, mu_r, sigma_a, settings, progress)
         target = Path(out_dir) / f"seed{k}" if len(seed_list) > 1 else Path(out_dir)
         summaries.append(write_outputs(series, target, {

@@ -22,7 +22,7 @@ import logging
 import math
 import time
 import warnings
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -351,8 +351,8 @@ class BiaxialSeries:
             "n_disks": tests[0].n_disks,
             "sample_solid_fraction": self.sample.solid_fraction,
             "sample_coordination": self.sample.coordination,
-            "sample_relaxation": (asdict(self.sample.report) if self.sample.report is not None
-                                  else None),
+            "sample_relaxation": (self.sample.report.as_dict()
+                                  if self.sample.report is not None else None),
         }
 
 

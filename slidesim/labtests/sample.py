@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from slidesim.scene.relax.criterion import SAMPLE, RelaxationReport
 from slidesim.scene.sizes import UniformByVolume
 
 
@@ -147,44 +148,12 @@ relaxes in fewer steps (the sample is then tested at any p)."""
 
 
 @dataclass
-class SampleRelaxationReport:
-    """How the frictionless relaxation ended (docs/labtests.md, "Sample preparation").
-
-    The **static criterion** is checked over the last ``window_s`` of *plain* NSCD (no
-    damping): at every recorded point of the window the wall loads balance the applied
-    pressure within ``wall_balance_tol`` (|F_contact/F_applied − 1|), the solid fraction
-    drifts by less than ``solid_fraction_drift_tol`` over the window, and the kinetic energy
-    per disk stays below ``kinetic_tol`` × p⟨d⟩² (p⟨d⟩² is the work of the confining load over
-    one diameter). ``reached`` is False when ``max_time`` came first — reported, never silent.
-
-    coordination: Z over all disks (force-bearing contacts, walls included), averaged over the
-    window; coordination_nonrattler: Z of the disks left after iteratively removing those with
-    fewer than 3 force-bearing contacts (rattlers: a frictionless disk needs 3 to be held);
-    rattler_fraction: the fraction removed.
-    """
-
-    reached: bool
-    damped_time_s: float
-    window_s: float
-    total_time_s: float
-    wall_balance: float
-    solid_fraction_drift: float
-    kinetic_energy_ratio: float
-    coordination: float
-    coordination_nonrattler: float
-    rattler_fraction: float
-    n_steps: int
-    nonconverged_steps: int
-    wall_time_s: float
-    criterion: dict
-
-
-@dataclass
 class Sample:
     """A relaxed sample in a box: centres x (n, 2) m, radii r (n,) m, the box
     (x0, x1, y0, y1) m at the end of the relaxation, its solid fraction ν and mean
     coordination Z (contacts with a nonzero normal force, walls included), and the
-    :class:`SampleRelaxationReport`."""
+    :class:`~slidesim.scene.relax.criterion.RelaxationReport` of its relaxation (under the
+    criterion ``"sample"``)."""
 
     x: np.ndarray
     r: np.ndarray
@@ -192,7 +161,7 @@ class Sample:
     solid_fraction: float
     coordination: float
     relax_time_s: float
-    report: SampleRelaxationReport | None = None
+    report: RelaxationReport | None = None
 
 
 def nonrattler_coordination(sim, min_contacts: int = 3) -> tuple[float, float]:
@@ -234,8 +203,13 @@ def make_sample(n: int, aspect: float = 2.0, d_min: float = 1.0, d_max: float = 
     Two stages: (1) ``damped_time`` s with a global viscous damping of time constant
     ``damping_time`` s (disk and wall velocities × e^(−Δt/τ) after each step: the packing
     compacts without the slow collective sloshing of an undamped frictionless sample); (2) plain
-    NSCD until the static criterion of :class:`SampleRelaxationReport` has held over ``window`` s, or
-    ``max_time`` s in all. With ``periodic`` the box is periodic in x (for simple shear).
+    NSCD until the static criterion has held over ``window`` s, or ``max_time`` s in all: at every
+    recorded point of the window the wall loads balance the applied pressure within
+    ``wall_balance_tol`` (|F_contact/F_applied − 1|), the solid fraction drifts by less than
+    ``solid_fraction_drift_tol`` over the window, and the kinetic energy per disk stays below
+    ``kinetic_tol`` × p⟨d⟩² (p⟨d⟩² is the work of the confining load over one diameter). The
+    outcome is :attr:`Sample.report` (a ``RelaxationReport`` under the criterion ``"sample"``).
+    With ``periodic`` the box is periodic in x (for simple shear).
 
     Times left at None are set in units of T = ⟨d⟩√(ρ/p) (thesis 3.7): dt = 0.1 T,
     damping_time = T, damped_time = 60 T, window = 10 T, max_time = 170 T.
@@ -330,12 +304,12 @@ def make_sample(n: int, aspect: float = 2.0, d_min: float = 1.0, d_max: float = 
     box = box_now()
     solid = float(disk_area / ((box[1] - box[0]) * (box[3] - box[2])))
     z_nr, rattlers = nonrattler_coordination(sim)
-    report = SampleRelaxationReport(
-        reached=reached, damped_time_s=float(damped_time), window_s=float(window),
-        total_time_s=float(sim.t), wall_balance=float(w[:, 0].max()),
+    report = RelaxationReport(
+        criterion_name=SAMPLE, reached=reached, damped_time_s=float(damped_time),
+        window_s=float(window), time_s=float(sim.t), wall_balance=float(w[:, 0].max()),
         solid_fraction_drift=float(np.ptp(w[:, 1])), kinetic_energy_ratio=float(w[:, 2].max()),
         coordination=float(w[:, 3].mean()), coordination_nonrattler=z_nr,
-        rattler_fraction=rattlers, n_steps=int(sim.n_steps),
+        rattler_fraction=rattlers, steps=int(sim.n_steps),
         nonconverged_steps=int(sim.nonconverged_steps),
         wall_time_s=_time.perf_counter() - wall_start,
         criterion={"wall_balance_tol": wall_balance_tol,

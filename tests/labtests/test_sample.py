@@ -22,7 +22,7 @@ def test_relaxed_sample_is_static_and_dense():
     s = make_sample(150, seed=3)
     rep = s.report
     assert rep.reached, rep  # the static criterion, not the time cap, ended the relaxation
-    assert rep.total_time_s < 8.0
+    assert rep.time_s < 8.0
     assert rep.wall_balance < rep.criterion["wall_balance_tol"]
     assert 0.82 < s.solid_fraction < 0.87  # thesis ν ≈ 0.84
     # frictionless disks: the non-rattlers are (nearly) isostatic, Z → 4

@@ -1,5 +1,6 @@
 """The relaxation criterion and the reports of a relaxation: :class:`RelaxationReport` (one
-stage) and :class:`SlopeRelaxation` (the stages of a slope's preparation)."""
+stage of a slope's preparation, or a laboratory sample's relaxation, the criterion named) and
+:class:`SlopeRelaxation` (the stages of a slope's preparation)."""
 
 from __future__ import annotations
 
@@ -53,47 +54,119 @@ class RelaxationCriterion:
                    max_time=spec.max_time_s, window=window)
 
 
+SLOPE = "slope"
+"""The criterion of a slope's preparation, :class:`RelaxationCriterion`: every disk slower than
+its ``max_velocity`` and the kinetic energy below its ``kinetic_energy_ratio`` × the peak."""
+SAMPLE = "sample"
+"""The static criterion of a laboratory sample (``labtests.sample.make_sample``): the wall
+loads balance the confining pressure, the solid fraction no longer drifts and the kinetic
+energy per disk is below a fraction of p⟨d⟩² (docs/labtests.md, "Sample preparation")."""
+
+# the keys of RelaxationReport.as_dict under each criterion, in order: key → attribute
+_KEYS = {
+    SLOPE: {key: key for key in (
+        "reached", "reason", "time_s", "steps", "wall_time_s", "kinetic_energy_j",
+        "peak_kinetic_energy_j", "kinetic_energy_ratio", "ke_per_weight_diameter",
+        "max_velocity_m_s", "solid_fraction", "coordination", "max_overlap_m",
+        "nonconverged_steps", "mean_sweeps", "n_disks", "criterion")},
+    SAMPLE: {"reached": "reached", "damped_time_s": "damped_time_s", "window_s": "window_s",
+             "total_time_s": "time_s", "wall_balance": "wall_balance",
+             "solid_fraction_drift": "solid_fraction_drift",
+             "kinetic_energy_ratio": "kinetic_energy_ratio", "coordination": "coordination",
+             "coordination_nonrattler": "coordination_nonrattler",
+             "rattler_fraction": "rattler_fraction", "n_steps": "steps",
+             "nonconverged_steps": "nonconverged_steps", "wall_time_s": "wall_time_s",
+             "criterion": "criterion"},
+}
+
+
 @dataclass
 class RelaxationReport:
-    """What the relaxation reached.
+    """What a relaxation reached, under the criterion ``criterion_name`` names: :data:`SLOPE`
+    (a slope's preparation, :func:`relax`) or :data:`SAMPLE` (a laboratory sample).
 
-    reached: the criterion held over its window before max_time; reason: one line saying why it
-    stopped; time_s: simulated time of the relaxation (s); steps; wall_time_s;
-    kinetic_energy_j and peak_kinetic_energy_j (J, per metre of slice); kinetic_energy_ratio
-    (final / peak); ke_per_weight_diameter: KE / (W ⟨d⟩) (dimensionless); max_velocity_m_s;
-    solid_fraction: disk area / area of the packing (its closed outline, see
-    :func:`packing_solid_fraction`); coordination: mean number of load-bearing contacts per disk
-    (disk–disk counted at both disks, disk–line once; Z); max_overlap_m; nonconverged_steps of
-    the Gauss–Seidel solver; mean_sweeps per step; n_disks; criterion (the fields used).
+    Under both: reached (the criterion held over its window before the time cap; False is
+    reported, never silent); time_s: simulated time of the relaxation (s); steps;
+    wall_time_s; kinetic_energy_ratio — slope: final KE / its peak, sample: the largest KE per
+    disk over the window in units of p⟨d⟩² (the work of the confining load over one
+    diameter); coordination: mean number of load-bearing contacts per disk (disk–disk counted
+    at both disks, disk–line once; Z), a sample's averaged over the window;
+    nonconverged_steps of the Gauss–Seidel solver; criterion: the thresholds used (dict).
+
+    Slope only (None for a sample): reason, one line saying why it stopped;
+    kinetic_energy_j and peak_kinetic_energy_j (J, per metre of slice);
+    ke_per_weight_diameter: KE / (W ⟨d⟩) (dimensionless); max_velocity_m_s; solid_fraction:
+    disk area / area of the packing (its closed outline, see :func:`packing_solid_fraction`);
+    max_overlap_m; mean_sweeps per step; n_disks.
+
+    Sample only (None for a slope): damped_time_s, the damped compaction before the plain
+    NSCD (s); window_s, over which the static criterion held (s); wall_balance, the largest
+    |F_contact/F_applied − 1| of the walls over the window; solid_fraction_drift, the range of
+    the solid fraction over the window; coordination_nonrattler, Z of the disks left after
+    iteratively removing those with fewer than 3 force-bearing contacts (rattlers: a
+    frictionless disk needs 3 to be held); rattler_fraction, the fraction removed.
+
+    :meth:`as_dict` gives the keys of its criterion only (a sample's simulated time and steps
+    under their names there, ``total_time_s`` and ``n_steps``).
     """
 
     reached: bool
-    reason: str
     time_s: float
     steps: int
     wall_time_s: float
-    kinetic_energy_j: float
-    peak_kinetic_energy_j: float
     kinetic_energy_ratio: float
-    ke_per_weight_diameter: float
-    max_velocity_m_s: float
-    solid_fraction: float
     coordination: float
-    max_overlap_m: float
     nonconverged_steps: int
-    mean_sweeps: float
-    n_disks: int
     criterion: dict = field(default_factory=dict)
+    criterion_name: str = SLOPE
+    reason: str | None = None
+    kinetic_energy_j: float | None = None
+    peak_kinetic_energy_j: float | None = None
+    ke_per_weight_diameter: float | None = None
+    max_velocity_m_s: float | None = None
+    solid_fraction: float | None = None
+    max_overlap_m: float | None = None
+    mean_sweeps: float | None = None
+    n_disks: int | None = None
+    damped_time_s: float | None = None
+    window_s: float | None = None
+    wall_balance: float | None = None
+    solid_fraction_drift: float | None = None
+    coordination_nonrattler: float | None = None
+    rattler_fraction: float | None = None
+
+    def __post_init__(self):
+        if self.criterion_name not in _KEYS:
+            raise ValueError(f"RelaxationReport.criterion_name = {self.criterion_name!r}: "
+                             f"choose from {', '.join(_KEYS)}")
+        missing = [attr for attr in _KEYS[self.criterion_name].values()
+                   if getattr(self, attr) is None]
+        if missing:
+            raise ValueError(f"RelaxationReport under the {self.criterion_name} criterion "
+                             f"needs {', '.join(missing)}")
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        return {key: dict(self.criterion) if attr == "criterion" else getattr(self, attr)
+                for key, attr in _KEYS[self.criterion_name].items()}
 
     @classmethod
-    def from_dict(cls, d: dict) -> "RelaxationReport":
-        return cls(**d)
+    def from_dict(cls, d: dict, criterion_name: str = SLOPE) -> "RelaxationReport":
+        """The report :meth:`as_dict` gave ``d`` under ``criterion_name``."""
+        keys = _KEYS[criterion_name]
+        unknown = [key for key in d if key not in keys]
+        if unknown:
+            raise ValueError(f"not a {criterion_name} relaxation report: unknown keys "
+                             f"{', '.join(unknown)}")
+        return cls(criterion_name=criterion_name, **{keys[key]: value for key, value in d.items()})
 
     def summary(self) -> str:
         state = "relaxed" if self.reached else "NOT RELAXED"
+        if self.criterion_name == SAMPLE:
+            return (f"{state}: t = {self.time_s:.3g} s in {self.steps} steps "
+                    f"({self.wall_time_s:.1f} s wall), wall balance {self.wall_balance:.3g}, "
+                    f"ν drift {self.solid_fraction_drift:.2g}, KE/(p<d>²) per disk "
+                    f"{self.kinetic_energy_ratio:.2g}, Z = {self.coordination:.2f} "
+                    f"(non-rattlers {self.coordination_nonrattler:.2f})")
         return (f"{state}: {self.reason}; t = {self.time_s:.3g} s in {self.steps} steps "
                 f"({self.wall_time_s:.1f} s wall), KE = {self.kinetic_energy_j:.3g} J "
                 f"({self.kinetic_energy_ratio:.2g} of peak, KE/(W<d>) = "
