@@ -162,11 +162,9 @@ class Case(_Strict):
         if wt is not None:
             w = d["triggers"]["water_table"]
             if wt.line is None:
-                w["line"] = next(
-                    (n for n, r in self._line_roles.items() if r == "rupture_surface"), None
-                )
-            if wt.final_height_m is None and wt.schedule:
-                w["final_height_m"] = wt.schedule[-1][1]
+                w["line"] = wt.reference_line(self._line_roles)
+            if wt.final_height_m is None:
+                w["final_height_m"] = wt.end_height_m
         if self.triggers.seismic is not None:
             d["triggers"]["seismic"]["accelerogram"] = str(
                 self.path_of(self.triggers.seismic.accelerogram)

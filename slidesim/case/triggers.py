@@ -69,6 +69,33 @@ class WaterTableSpec(_Strict):
         "crosses the disk (docs/loads.md).",
     )
 
+    # what the fields mean together, read here once by the trigger, its load and the
+    # limit-equilibrium estimate
+    def reference_line(self, line_roles: dict[str, str]) -> str | None:
+        """The line the table is measured from: ``line``, else the first of ``line_roles``
+        (name → role, in section order) with role rupture_surface; None when there is none
+        (the trigger's check reports it)."""
+        if self.line is not None:
+            return self.line
+        return next((name for name, role in line_roles.items() if role == "rupture_surface"),
+                    None)
+
+    @property
+    def form(self) -> Literal["polyline", "dip", "parallel"]:
+        """The table's shape: "polyline" (``polyline`` raised vertically), "dip" (straight,
+        dipping ``dip_deg``) or "parallel" (parallel to the reference line, the bedding)."""
+        if self.polyline is not None:
+            return "polyline"
+        return "dip" if self.dip_deg is not None else "parallel"
+
+    @property
+    def end_height_m(self) -> float | None:
+        """Height where the rise stops (m): ``final_height_m``, else the schedule's last
+        height (None: neither given, which the trigger's check reports)."""
+        if self.final_height_m is None and self.schedule:
+            return self.schedule[-1][1]
+        return self.final_height_m
+
 
 class SeismicSpec(_Strict):
     """A base acceleration applied to the box."""

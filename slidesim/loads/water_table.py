@@ -231,13 +231,13 @@ class WaterTable:
         spec = case.triggers.water_table
         if spec is None:
             raise InputError("the case has no triggers.water_table")
-        name = case.resolved()["triggers"]["water_table"]["line"]
-        if spec.polyline is not None:
+        if spec.form == "polyline":
             geometry = PolylineTable(tuple(map(tuple, spec.polyline)))
         else:
+            name = spec.reference_line(case.line_roles)
             line = np.asarray(case.cross_section.line(name).points, float)
             geometry = PlaneTable.parallel_to(line)
-            if spec.dip_deg is not None:
+            if spec.form == "dip":
                 geometry = PlaneTable(geometry.anchor, spec.dip_deg)
         return cls(geometry, schedule_from_spec(spec), start_time + spec.start_s, spec.d_c_m,
                    spec.gamma_w_n_m3, spec.buoyancy)

@@ -35,7 +35,7 @@ class WaterTableTrigger(Trigger):
                 problems.append((f"{base}.line", f"unknown name '{wt.line}' in {base}.line; "
                                  f"known lines: {', '.join(lines) or '(none)'}",
                                  f"use a line of the section{did_you_mean(wt.line, list(lines))}"))
-        elif "rupture_surface" not in lines.values():
+        elif wt.reference_line(lines) is None:
             problems.append((base, "a water table needs a line with role rupture_surface "
                              f"(lines: {', '.join(f'{k} ({v})' for k, v in lines.items())})",
                              "give the sliding surface role: rupture_surface in the section, or "

@@ -80,13 +80,14 @@ def check_applicable(case, rupture: str) -> None:
     wt = case.triggers.water_table
     if wt is None:
         return
-    if wt.polyline is not None:
+    if wt.form == "polyline":
         raise NotApplicable("the water table is a polyline: the estimate assumes a table "
                             f"parallel to {rupture}; use dip_deg or leave the table parallel")
-    if wt.line is not None and wt.line != rupture:
-        raise NotApplicable(f"the water table is measured from line {wt.line!r}: the estimate "
-                            f"assumes a table parallel to {rupture} and measured from it")
-    if wt.dip_deg is not None and abs(wt.dip_deg - chord) > PARALLEL_TOLERANCE_DEG:
+    reference = wt.reference_line(case.line_roles)
+    if reference != rupture:
+        raise NotApplicable(f"the water table is measured from line {reference!r}: the "
+                            f"estimate assumes a table parallel to {rupture} and measured from it")
+    if wt.form == "dip" and abs(wt.dip_deg - chord) > PARALLEL_TOLERANCE_DEG:
         raise NotApplicable(f"the water table dips {wt.dip_deg:g}°, {rupture} {chord:.1f}°: the "
                             f"estimate assumes a table parallel to {rupture}")
 
