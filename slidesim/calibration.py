@@ -31,7 +31,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator
+from pydantic import (BaseModel, ConfigDict, Field, ValidationError, ValidationInfo,
+                      field_validator, model_validator)
 
 from slidesim.cluster import failure_text, run_tasks
 from slidesim.calibration_table import (  # noqa: F401 — the table's API, re-exported
@@ -39,6 +40,7 @@ from slidesim.calibration_table import (  # noqa: F401 — the table's API, re-e
     PHI_TOLERANCE_DEG, QUANTITIES, TABLE_FORMAT, TABLE_VERSION, THESIS_BETA, UNITS,
     CalibrationResult, CalibrationWarning, SpecError, calibrate, empty_table, load_table,
     write_table_atomic)
+from slidesim.labtests.protocols import PROTOCOLS, matching_protocol
 from slidesim.strict_types import Integer, Number
 
 
@@ -47,24 +49,51 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
-class Protocol(_Strict):
-    """The biaxial protocol of every point (docs/labtests.md, "Reduced protocol")."""
+_REDUCED = PROTOCOLS["reduced"]
 
-    n_disks: Integer = Field(400, ge=20, description="disks per sample")
+
+class Protocol(_Strict):
+    """The biaxial protocol of every point. The defaults are the named protocol ``reduced``
+    (docs/labtests.md, "Reduced protocol"); ``protocol: NAME`` or ``protocol: {name: NAME,
+    seeds: [...], ...}`` in a spec starts from a protocol of :mod:`slidesim.labtests.protocols`
+    (its pressures too, if the spec gives none), the keys given overriding it. The name is not
+    stored: :meth:`protocol_name` finds it again from the settings."""
+
+    n_disks: Integer = Field(_REDUCED.n_disks, ge=20, description="disks per sample")
     seeds: list[int] = Field([1], min_length=1, description="one sample and series per seed; "
                              "the point's values are the means over the seeds")
-    d_min_m: Number = Field(1.0, gt=0, description="smallest diameter, m")
-    d_max_m: Number = Field(4.0, gt=0, description="largest diameter, m")
-    aspect: Number = Field(2.0, gt=0, description="sample height / width")
-    dt_s: Number = Field(5e-3, gt=0, description="time step at p = 1 MN/m, s (scaled by √(1 MN/m / p))")
-    tolerance: Number = Field(1e-3, gt=0, description="Gauss–Seidel tolerance")
-    max_sweeps: Integer = Field(200, ge=1, description="Gauss–Seidel sweeps per step at most")
-    strain_max: Number = Field(0.10, gt=0, le=0.5, description="stop each test at this ε1")
-    inertial_target: Number = Field(4e-3, gt=0, description="inertial number of the loading")
+    d_min_m: Number = Field(_REDUCED.d_min_m, gt=0, description="smallest diameter, m")
+    d_max_m: Number = Field(_REDUCED.d_max_m, gt=0, description="largest diameter, m")
+    aspect: Number = Field(_REDUCED.aspect, gt=0, description="sample height / width")
+    dt_s: Number = Field(_REDUCED.dt_s, gt=0,
+                         description="time step at p = 1 MN/m, s (scaled by √(1 MN/m / p))")
+    tolerance: Number = Field(_REDUCED.tolerance, gt=0, description="Gauss–Seidel tolerance")
+    max_sweeps: Integer = Field(_REDUCED.max_sweeps, ge=1,
+                                description="Gauss–Seidel sweeps per step at most")
+    strain_max: Number = Field(_REDUCED.strain_max, gt=0, le=0.5,
+                               description="stop each test at this ε1")
+    inertial_target: Number = Field(_REDUCED.inertial_target, gt=0,
+                                    description="inertial number of the loading")
     membrane: Literal["envelope", "column"] = Field(
-        "envelope", description="lateral membrane: 'envelope' (pressure on the sample's outer "
-        "surface, the default) or 'column' (the thesis' column of disks; fails at μ_s → 0). "
-        "Tables made before this field (e.g. the bundled calibration_table_small.json) used 'column'")
+        _REDUCED.membrane, description="lateral membrane: 'envelope' (pressure on the sample's "
+        "outer surface, the default) or 'column' (the thesis' column of disks; fails at "
+        "μ_s → 0). Tables made before this field (e.g. the bundled "
+        "calibration_table_small.json) used 'column'")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _named(cls, data):
+        if isinstance(data, str):
+            data = {"name": data}
+        if isinstance(data, dict) and "name" in data:
+            data = dict(data)
+            name = data.pop("name")
+            if name not in PROTOCOLS:
+                raise ValueError(f"protocol name {name!r}: unknown; use one of "
+                                 f"{', '.join(PROTOCOLS)}")
+            base = PROTOCOLS[name]
+            data = {**{k: getattr(base, k) for k in cls.model_fields if k != "seeds"}, **data}
+        return data
 
     @field_validator("seeds")
     @classmethod
@@ -79,6 +108,10 @@ class Protocol(_Strict):
         return BiaxialSettings(dt=self.dt_s, tolerance=self.tolerance,
                                max_sweeps=self.max_sweeps, strain_max=self.strain_max,
                                inertial_target=self.inertial_target, membrane=self.membrane)
+
+    def protocol_name(self, pressures) -> str | None:
+        """The named protocol these settings and ``pressures`` (N/m) are, else None."""
+        return matching_protocol({**self.model_dump(), "pressures_pa": list(pressures)})
 
 
 def _grid(values, name, lower=0.0):
@@ -98,6 +131,18 @@ class SweepSpec(_Strict):
     pressures_pa: list[Number] = Field(min_length=2, description="confining pressures, N/m (≥ 2 "
                                       "for an envelope)")
     protocol: Protocol = Field(default_factory=Protocol)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _named_pressures(cls, data):
+        """A named protocol brings its pressures when the spec gives none."""
+        if isinstance(data, dict) and "pressures_pa" not in data:
+            proto = data.get("protocol")
+            name = proto if isinstance(proto, str) else (
+                proto.get("name") if isinstance(proto, dict) else None)
+            if isinstance(name, str) and name in PROTOCOLS:
+                data = {**data, "pressures_pa": list(PROTOCOLS[name].pressures_pa)}
+        return data
 
     @field_validator("mu_s", "mu_r", "sigma_a_pa")
     @classmethod
@@ -183,7 +228,8 @@ def run_point(point: dict, pressures, protocol: Protocol) -> dict:
 
     start = time.perf_counter()
     row = {"key": point_key(point, pressures, protocol), **{k: float(point[k]) for k in PARAMETERS},
-           "pressures_pa": [float(p) for p in pressures], "protocol": protocol.model_dump()}
+           "pressures_pa": [float(p) for p in pressures], "protocol": protocol.model_dump(),
+           "protocol_name": protocol.protocol_name(pressures)}
     summaries, caught = [], []
     try:
         for seed in protocol.seeds:

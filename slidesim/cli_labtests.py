@@ -38,59 +38,83 @@ def _pm(value, ci, scale=1.0, spec=".1f") -> str:
     return text if ci is None else f"{text} ± {ci * scale:{spec}}"
 
 
+_OVERRIDES = {"pressures": "pressures_pa", "n_disks": "n_disks", "dt": "dt_s",
+              "strain_max": "strain_max", "tolerance": "tolerance", "max_sweeps": "max_sweeps",
+              "membrane": "membrane"}
+"""CLI option → protocol setting (:data:`slidesim.labtests.protocols.SETTINGS`)."""
+
+
+def resolve_protocol(name: str | None, **options):
+    """The protocol ``slidesim biaxial`` runs: the named one (None: the certified one), with every option that was given
+    (not None) replacing its setting (:meth:`BiaxialProtocol.replace`: a changed setting drops
+    the stated error). ``pressures`` is the option's text."""
+    from slidesim.labtests.protocols import CERTIFIED, get_protocol
+
+    changes = {_OVERRIDES[k]: v for k, v in options.items() if v is not None}
+    if "pressures_pa" in changes:
+        changes["pressures_pa"] = _pressures(changes["pressures_pa"])
+        if len(changes["pressures_pa"]) < 2:
+            raise click.BadParameter("need at least 2 pressures to fit an envelope",
+                                     param_hint="--pressures")
+    return get_protocol(name or CERTIFIED).replace(**changes)
+
+
+def _own(text: str) -> str:
+    return f"{text} (default: the protocol's)"
+
+
 @click.command("biaxial")
 @click.option("--mu-s", type=FiniteFloat(min=0), required=True, help="sliding friction μ_s")
 @click.option("--mu-r", type=FiniteFloat(min=0), required=True, help="rolling friction μ_r")
 @click.option("--sigma-a", type=FiniteFloat(min=0), required=True,
               help="adhesion σ_a, N/m (0: cohesionless)")
-@click.option("--pressures", default="1e6,2e6,4e6,8e6,16e6", show_default=True,
-              help="confining pressures, N/m, comma-separated")
-@click.option("--n", "n_disks", type=click.IntRange(min=20), default=400, show_default=True,
-              help="number of disks of the sample")
+@click.option("--protocol", "protocol_name", default=None, metavar="NAME",
+              help="named protocol (docs/labtests.md, \"Named protocols\"): peak (the "
+              "default, certified: φ*_P, c), peak-fast (≤ 1 000 sweeps), full (to ε1 = 0.10: "
+              "φ*_R, ψ too), reduced (400 disks, the first study's)")
+@click.option("--pressures", default=None, help=_own("confining pressures, N/m, comma-separated"))
+@click.option("--n", "n_disks", type=click.IntRange(min=20), default=None,
+              help=_own("number of disks of the sample"))
 @click.option("--seed", type=int, default=1, show_default=True)
 @click.option("--seeds", default=None,
               help="comma-separated seeds: one sample and series per seed (outputs in "
                    "OUT/seed<k>/), summary.json gives the mean over seeds with 95 % intervals")
-@click.option("--dt", type=FiniteFloat(min=0, min_open=True), default=5e-3, show_default=True,
-              help="time step at p = 1 MN/m, s (scaled by √(1 MN/m / p))")
-@click.option("--strain-max", type=FiniteFloat(min=0, min_open=True), default=0.10,
-              show_default=True, help="stop each test at this axial strain ε1")
-@click.option("--tolerance", type=FiniteFloat(min=0, min_open=True), default=1e-3,
-              show_default=True, help="Gauss–Seidel tolerance")
-@click.option("--max-sweeps", type=click.IntRange(min=1), default=200, show_default=True,
-              help="Gauss–Seidel sweeps a step at most (a tight tolerance needs thousands: "
-              "docs/labtests.md, \"The cemented peak\")")
-@click.option("--membrane", type=click.Choice(["envelope", "column"]), default="envelope",
-              show_default=True, help="confinement: pressure on the sample's outer surface "
-              "(envelope) or the thesis' column of membrane disks (docs/labtests.md)")
+@click.option("--dt", type=FiniteFloat(min=0, min_open=True), default=None,
+              help=_own("time step at p = 1 MN/m, s (scaled by √(1 MN/m / p))"))
+@click.option("--strain-max", type=FiniteFloat(min=0, min_open=True), default=None,
+              help=_own("stop each test at this axial strain ε1"))
+@click.option("--tolerance", type=FiniteFloat(min=0, min_open=True), default=None,
+              help=_own("Gauss–Seidel tolerance"))
+@click.option("--max-sweeps", type=click.IntRange(min=1), default=None,
+              help=_own("Gauss–Seidel sweeps a step at most"))
+@click.option("--membrane", type=click.Choice(["envelope", "column"]), default=None,
+              help=_own("confinement: pressure on the sample's outer surface (envelope) or "
+                        "the thesis' column of membrane disks (docs/labtests.md)"))
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True)
 @click.option("--json", "as_json", is_flag=True, help="print the summary as one JSON object")
 @guarded()
-def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, strain_max,
-                    tolerance, max_sweeps, membrane, out_dir, as_json):
-    """Biaxial test series → φ*_P, φ*_R, c, A*, ψ with curves and Mohr circles (docs/labtests.md)."""
+def biaxial_command(mu_s, mu_r, sigma_a, protocol_name, pressures, n_disks, seed, seeds, dt,
+                    strain_max, tolerance, max_sweeps, membrane, out_dir, as_json):
+    """Biaxial test series → φ*_P, c, A* (and φ*_R, ψ with --protocol full), with curves,
+    Mohr circles and the error the protocol carries (docs/labtests.md)."""
     from pathlib import Path
 
     from slidesim.io.atomic import write_text
-    from slidesim.labtests.biaxial import (
-        BiaxialSettings,
-        average_over_seeds,
-        run_series,
-        write_outputs,
-    )
     from slidesim.io.finite_json import finite
-    from slidesim.labtests.sample import make_sample
+    from slidesim.labtests.biaxial import average_over_seeds, run_series, write_outputs
 
-    p = _pressures(pressures)
-    if len(p) < 2:
-        raise click.BadParameter("need at least 2 pressures to fit an envelope", param_hint="--pressures")
+    protocol = resolve_protocol(protocol_name, pressures=pressures, n_disks=n_disks, dt=dt,
+                                strain_max=strain_max, tolerance=tolerance,
+                                max_sweeps=max_sweeps, membrane=membrane)
     try:
         seed_list = [int(v) for v in seeds.split(",") if v.strip()] if seeds else [seed]
     except ValueError:
         raise click.BadParameter(f"{seeds!r}: give comma-separated integers", param_hint="--seeds")
+    if not as_json:
+        log.info(f"protocol {protocol.label()}: {protocol.settings_text()}")
     start = time.perf_counter()
-    settings = BiaxialSettings(dt=dt, strain_max=strain_max, tolerance=tolerance,
-                               max_sweeps=max_sweeps, membrane=membrane)
+    cpu_start = time.process_time()
+    settings, p = protocol.settings(), list(protocol.pressures_pa)
 
     def progress(r):
         if not as_json:
@@ -100,7 +124,7 @@ def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, st
 
     summaries = []
     for k in seed_list:
-        sample = make_sample(n_disks, aspect=2.0, d_min=1.0, d_max=4.0, seed=k)
+        sample = protocol.sample(k)
         if not as_json:
             rep = sample.report
             log.info(f"seed {k}: sample ν = {sample.solid_fraction:.3f}, Z = "
@@ -111,8 +135,9 @@ def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, st
         target = Path(out_dir) / f"seed{k}" if len(seed_list) > 1 else Path(out_dir)
         summaries.append(write_outputs(series, target, {
             "mu_s": mu_s, "mu_r": mu_r, "sigma_a_pa": sigma_a, "pressures_pa": p, "seed": k,
-            "dt_s": dt, "tolerance": tolerance, "max_sweeps": max_sweeps,
-            "strain_max": strain_max}))
+            "dt_s": protocol.dt_s, "tolerance": protocol.tolerance,
+            "max_sweeps": protocol.max_sweeps, "strain_max": protocol.strain_max,
+            "protocol": protocol.as_dict()}))
     summary = dict(summaries[0])
     if len(seed_list) > 1:
         avg = average_over_seeds(summaries)
@@ -125,31 +150,38 @@ def biaxial_command(mu_s, mu_r, sigma_a, pressures, n_disks, seed, seeds, dt, st
                    "dilatancy_deg": avg.mean["dilatancy_deg"],
                    "cohesion_res_pa": float(sum(s["cohesion_res_pa"] for s in summaries)
                                             / len(summaries)),
-                   "inertial_number_max": max(s["inertial_number_max"] for s in summaries)}
+                   "inertial_number_max": max(s["inertial_number_max"] for s in summaries),
+                   "protocol": protocol.as_dict()}
     summary["wall_time_s"] = time.perf_counter() - start
+    summary["cpu_time_s"] = time.process_time() - cpu_start
     summary = finite(summary)
     Path(out_dir).mkdir(parents=True, exist_ok=True)
     write_text(Path(out_dir) / "summary.json", json.dumps(summary, indent=2, allow_nan=False))
     if as_json:
         click.echo(json.dumps(summary))
-    elif len(seed_list) > 1:
+        return
+    residual = "phi_res_deg" in protocol.measures
+    if len(seed_list) > 1:
         m, ci = summary["mean"], summary["ci95"]
+        tail = (f", φ*_R = {m['phi_res_deg']:.1f} ± {ci['phi_res_deg']:.1f}°" if residual else "")
         click.echo(f"{len(seed_list)} seeds: φ*_P = {m['phi_peak_deg']:.1f} ± "
                    f"{ci['phi_peak_deg']:.1f}°, c = {m['cohesion_peak_pa'] / 1e3:.1f} ± "
-                   f"{ci['cohesion_peak_pa'] / 1e3:.1f} kN/m, φ*_R = {m['phi_res_deg']:.1f} ± "
-                   f"{ci['phi_res_deg']:.1f}° (95 % over seeds)")
-        click.echo(f"{summary['wall_time_s']:.0f} s; outputs in {out_dir}")
+                   f"{ci['cohesion_peak_pa'] / 1e3:.1f} kN/m{tail} (95 % over seeds)")
     else:
         pk, rs = summary["peak_envelope"], summary["residual_envelope"]
         click.echo(f"φ*_P = {_pm(pk['phi_deg'], pk['phi_ci95_deg'])}°, c = "
                    f"{_pm(pk['cohesion'], pk['cohesion_ci95'], 1e-3)} kN/m, A* = "
-                   f"{_pm(summary['adhesion_pa'], None, 1e-3)} kN/m")
-        click.echo(f"φ*_R = {_pm(rs['phi_deg'], rs['phi_ci95_deg'])}°, c_R = "
-                   f"{_pm(rs['cohesion'], None, 1e-3)} kN/m; ψ = "
-                   f"{_pm(summary['dilatancy_deg'], None)}°; "
-                   f"I_max = {summary['inertial_number_max']:.2g}")
-        click.echo(f"{summary['wall_time_s']:.0f} s; outputs in {out_dir} (summary.json, "
-                   "biaxial.h5, figures/)")
+                   f"{_pm(summary['adhesion_pa'], None, 1e-3)} kN/m (± the fit's 95 %)")
+        if residual:
+            click.echo(f"φ*_R = {_pm(rs['phi_deg'], rs['phi_ci95_deg'])}°, c_R = "
+                       f"{_pm(rs['cohesion'], None, 1e-3)} kN/m; ψ = "
+                       f"{_pm(summary['dilatancy_deg'], None)}°; "
+                       f"I_max = {summary['inertial_number_max']:.2g}")
+    click.echo(f"protocol {protocol.label()}: {protocol.settings_text()}")
+    for line in protocol.error_lines(len(seed_list)):
+        click.echo(line)
+    click.echo(f"{summary['cpu_time_s']:.0f} s of CPU ({summary['wall_time_s']:.0f} s of wall "
+               f"time); outputs in {out_dir} (summary.json, biaxial.h5, figures/)")
 
 
 @click.command("shear")
