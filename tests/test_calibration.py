@@ -223,3 +223,31 @@ def test_tiny_sweep_on_a_local_cluster_is_deterministic(tiny_table, tmp_path):
     report = run_sweep(spec, out, n_workers=2)
     assert report.computed == 2 and report.failed == 0 and "LocalCluster" in report.scheduler
     assert _values(load_table(out)) == _values(load_table(reference))
+
+
+def test_a_sweep_keeps_each_series_and_grows_seeds_without_redoing_them(tiny_table, tmp_path):
+    """Every finished series is stored; a point whose seeds grow from [3] to [3, 5] computes
+    seed 5 only, and keeps seed 3's values to the last digit."""
+    spec, reference, report = tiny_table
+    first = load_table(reference)
+    assert report.series == 2 and len(first["series"]) == 2
+    assert {e["seed"] for e in first["series"]} == {3}
+    assert all(e["cpu_time_s"] > 0 and e["point_key"] in {r["key"] for r in first["points"]}
+               for e in first["series"])
+    out = tmp_path / "grown.json"
+    out.write_text(reference.read_text())
+    grown = parse_spec({**TINY, "protocol": {**TINY["protocol"], "seeds": [3, 5]}})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        again = run_sweep(grown, out, scheduler="synchronous")
+    assert (again.computed, again.series, again.failed) == (2, 2, 0)
+    table = load_table(out)
+    assert sorted(e["seed"] for e in table["series"]) == [3, 3, 5, 5]
+    by_params = {(r["mu_s"], tuple(r["protocol"]["seeds"])): r for r in table["points"]}
+    for mu_s in (0.1, 0.5):
+        old, new = by_params[(mu_s, (3,))], by_params[(mu_s, (3, 5))]
+        assert new["per_seed"]["phi_peak_deg"][0] == old["phi_peak_deg"]
+        assert new["error_kind"].startswith("95 % half-width over 2 seeds")
+    # the same spec once more: nothing to compute, not even a series
+    third = run_sweep(grown, out, scheduler="synchronous")
+    assert (third.computed, third.series, third.skipped) == (0, 0, 2)
