@@ -8,12 +8,12 @@ and c of my rock?".
 
 - :class:`SweepSpec` — the YAML sweep spec (pydantic, unknown keys are errors), in
   :mod:`slidesim.calibration_spec` and re-exported here.
-- :func:`run_sweep` — one task per seed's series of a grid point on a Dask cluster (a ``LocalCluster`` by default,
-  a scheduler address for a real cluster, or dask's synchronous scheduler in-process;
-  :mod:`slidesim.cluster`); the table
-  file is rewritten atomically (temp file + ``os.replace``) after every finished series, and
-  a rerun skips the series and points already stored (keyed by the parameters, pressures and
-  protocol, seeds included: every series is deterministic).
+- :func:`run_sweep` — one task per seed's series of a grid point on a Dask cluster (a
+  ``LocalCluster`` by default, a scheduler address for a real cluster, or dask's synchronous
+  scheduler in-process; :mod:`slidesim.cluster`); the table file is rewritten atomically
+  (temp file + ``os.replace``) after every finished series, and a rerun skips the series
+  and points already stored (keyed by the parameters, pressures and protocol, seeds
+  included: every series is deterministic).
 - :func:`calibrate` — the inverse look-up, in :mod:`slidesim.calibration_table` (the table as
   data, no simulation) and re-exported here.
 

@@ -45,9 +45,10 @@ _OVERRIDES = {"pressures": "pressures_pa", "n_disks": "n_disks", "dt": "dt_s",
 
 
 def resolve_protocol(name: str | None, **options):
-    """The protocol ``slidesim biaxial`` runs: the named one (None: the certified one), with every option that was given
-    (not None) replacing its setting (:meth:`BiaxialProtocol.replace`: a changed setting drops
-    the stated error). ``pressures`` is the option's text."""
+    """The protocol ``slidesim biaxial`` runs: the named one (None: the certified one), with
+    every option that was given (not None) replacing its setting
+    (:meth:`~slidesim.labtests.protocols.BiaxialProtocol.replace`: a changed setting drops the
+    stated error). ``pressures`` is the option's text (N/m, comma-separated)."""
     from slidesim.labtests.protocols import CERTIFIED, get_protocol
 
     changes = {_OVERRIDES[k]: v for k, v in options.items() if v is not None}
@@ -163,7 +164,8 @@ def biaxial_command(mu_s, mu_r, sigma_a, protocol_name, pressures, n_disks, seed
     residual = "phi_res_deg" in protocol.measures
     if len(seed_list) > 1:
         m, ci = summary["mean"], summary["ci95"]
-        tail = (f", φ*_R = {m['phi_res_deg']:.1f} ± {ci['phi_res_deg']:.1f}°" if residual else "")
+        tail = (f", φ*_R = {m['phi_res_deg']:.1f} ± {ci['phi_res_deg']:.1f}°"
+                if residual else "")
         click.echo(f"{len(seed_list)} seeds: φ*_P = {m['phi_peak_deg']:.1f} ± "
                    f"{ci['phi_peak_deg']:.1f}°, c = {m['cohesion_peak_pa'] / 1e3:.1f} ± "
                    f"{ci['cohesion_peak_pa'] / 1e3:.1f} kN/m{tail} (95 % over seeds)")

@@ -58,7 +58,8 @@ mean q over the last 20 % of ε_q, which must lie past the peak)."""
 
 SETTINGS = ("n_disks", "pressures_pa", "dt_s", "tolerance", "max_sweeps", "strain_max",
             "inertial_target", "membrane", "d_min_m", "d_max_m", "aspect")
-"""The fields of :class:`BiaxialProtocol` that change a series (its stated error depends on them)."""
+"""The fields of :class:`BiaxialProtocol` that change a series (its stated error depends on
+them)."""
 
 
 @dataclass(frozen=True)

@@ -73,12 +73,14 @@ def _std_pct(stats):
 def test_the_stated_errors_are_the_measured_ones():
     """Each number of the peak protocols' stated error, recomputed from the study's results."""
     study = json.loads(ANALYSIS.read_text())
-    rows = {r["protocol"]: r for r in study["peak_protocol"]["protocols"] if r["factor"] != "definition"}
+    rows = {r["protocol"]: r for r in study["peak_protocol"]["protocols"]
+            if r["factor"] != "definition"}
     n3200 = rows["n3200 tol1e-05 sweeps20000"]
     big_phi = sum(n3200["phi_peak_deg"]["values"]) / 2
     big_c = sum(n3200["cohesion_peak_pa"]["values"]) / 2
     reference = study["peak_protocol"]["reference"]["cohesion_peak_pa"]["values"]
-    for name, row in (("peak", "n1600 tol1e-05 sweeps20000"), ("peak-fast", "n1600 tol1e-05 sweeps1000")):
+    for name, row in (("peak", "n1600 tol1e-05 sweeps20000"),
+                      ("peak-fast", "n1600 tol1e-05 sweeps1000")):
         terms = {t.source: t for t in PROTOCOLS[name].errors}
         measured, everyone = rows[row], rows[row]["all_seeds"]
         solver_c = max(abs(e) / c for e, c in zip(measured["cohesion_peak_pa"]["error"]["values"],
