@@ -38,6 +38,7 @@ def sweep_command(spec_path, out_path, scheduler, n_workers, retry_failed, as_js
     """Build or extend a calibration table (μ_s, μ_r, σ_a) → (φ*_P, φ*_R, c, ψ, A*): one biaxial
     series per grid point on Dask; resumable (points already in the table are skipped)."""
     from slidesim.calibration import SpecError, load_spec, load_table, pending_points, run_sweep
+    from slidesim.labtests.protocols import RESIDUAL_STRAIN
 
     try:
         spec = load_spec(spec_path)
@@ -55,9 +56,11 @@ def sweep_command(spec_path, out_path, scheduler, n_workers, retry_failed, as_js
         if "failed" in row:
             log.warning(f"[{done}/{total}] {where}: FAILED {row['failed']}")
         else:
+            residual = (f"φ*_R = {row['phi_res_deg']:.1f}°, "
+                        if row["protocol"]["strain_max"] >= RESIDUAL_STRAIN else "")
             log.info(f"  [{done}/{total}] {where}: φ*_P = {row['phi_peak_deg']:.1f}°, c = "
-                     f"{row['cohesion_pa'] / 1e3:.1f} kN/m, φ*_R = {row['phi_res_deg']:.1f}°, "
-                     f"{row['wall_time_s']:.0f} s")
+                     f"{row['cohesion_pa'] / 1e3:.1f} kN/m, {residual}"
+                     f"{row['cpu_time_s']:.0f} s of CPU")
 
     try:
         report = run_sweep(spec, out_path, scheduler=scheduler, n_workers=n_workers,
