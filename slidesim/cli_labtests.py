@@ -180,6 +180,13 @@ def biaxial_command(mu_s, mu_r, sigma_a, protocol_name, pressures, n_disks, seed
                        f"{_pm(summary['dilatancy_deg'], None)}°; "
                        f"I_max = {summary['inertial_number_max']:.2g}")
     click.echo(f"protocol {protocol.label()}: {protocol.settings_text()}")
+    for k, s in zip(seed_list, summaries):
+        late = protocol.late_peaks(s["tests"])
+        if late:
+            click.echo(f"note: seed {k}: at p = {', '.join(f'{v / 1e6:g}' for v, _ in late)} "
+                       f"MN/m the largest q lies at ε_q = "
+                       f"{', '.join(f'{e:.4f}' for _, e in late)}, after the cemented peak: "
+                       "there the value is the largest q before the test's end, a lower bound")
     for line in protocol.error_lines(len(seed_list)):
         click.echo(line)
     click.echo(f"{summary['cpu_time_s']:.0f} s of CPU ({summary['wall_time_s']:.0f} s of wall "

@@ -56,6 +56,10 @@ RESIDUAL_STRAIN = 0.05
 """ε1 from which a protocol reports φ*_R and ψ: half the full test's 0.10 (the residual is the
 mean q over the last 20 % of ε_q, which must lie past the peak)."""
 
+CEMENTED_PEAK_STRAIN = 2e-3
+"""ε_q beyond which a peak is not the cemented one: twice the latest of the study's cemented
+peaks (ε_q = 0.0009–0.0013 at tolerance 1e-5, docs/labtests.md, "a decade tighter")."""
+
 SETTINGS = ("n_disks", "pressures_pa", "dt_s", "tolerance", "max_sweeps", "strain_max",
             "inertial_target", "membrane", "d_min_m", "d_max_m", "aspect")
 """The fields of :class:`BiaxialProtocol` that change a series (its stated error depends on
@@ -164,6 +168,17 @@ class BiaxialProtocol:
             lines.append(f"  φ*_R and ψ: not given (the tests stop at ε1 = {self.strain_max:g}, "
                          f"before a residual state); use --protocol full")
         return lines
+
+    def late_peaks(self, tests: list[dict]) -> list[tuple[float, float]]:
+        """(p N/m, ε_q) of the tests of a series summary (``summary["tests"]``) whose largest q
+        lies after :data:`CEMENTED_PEAK_STRAIN`, for a protocol whose tests stop before a
+        residual state: there the cemented peak is not the largest q, and the value is the
+        largest q before the end of the test (docs/calibration.md, "A table at the certified
+        protocol"). Empty for protocols that run the whole test."""
+        if "phi_res_deg" in self.measures:
+            return []
+        return [(t["pressure_pa"], t["eps_q_peak"]) for t in tests
+                if t["eps_q_peak"] > CEMENTED_PEAK_STRAIN]
 
     def as_dict(self) -> dict:
         """JSON form: the settings, the label, the stated error (None when modified)."""

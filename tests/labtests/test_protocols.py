@@ -160,3 +160,9 @@ def test_the_cli_prints_the_stated_error(tmp_path, monkeypatch):
                                                "1e5", "--protocol", "nosuch", "--out",
                                                str(tmp_path / "x")])
     assert bad.exit_code == 2 and "nosuch" in bad.output and not (tmp_path / "x").exists()
+
+
+def test_late_peaks_are_named_for_the_peak_protocols_only():
+    tests = [{"pressure_pa": 1e5, "eps_q_peak": 4e-4}, {"pressure_pa": 8e5, "eps_q_peak": 4.7e-3}]
+    assert PROTOCOLS["peak"].late_peaks(tests) == [(8e5, 4.7e-3)]
+    assert PROTOCOLS["full"].late_peaks(tests) == []
