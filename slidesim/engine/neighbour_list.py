@@ -27,9 +27,11 @@ from slidesim.engine.detect import disk_segment_gap, make_grid
 from slidesim.state import DISK_DISK
 
 SKIN_FRACTION = 0.25
-"""Skin of the list, as a fraction of the smallest radius (dimensionless). Measured on the quick
-Jiufengershan case (docs/engine.md, "A Verlet list of candidates"): larger skins list more
-pairs for every step to re-test, smaller ones rebuild more often in the avalanche."""
+"""Skin of the list, as a fraction of the smallest radius (dimensionless). A larger skin lists
+more pairs for every step to re-test, a smaller one rebuilds more often in a flow; the results
+do not depend on it (the same bits for any skin). 0.25 is a first choice, not a tuned one: on
+the quick Jiufengershan case it halves the detection's cost (docs/benchmarks.md, "Where a quick
+run's time goes"); other values have not been measured."""
 
 SAFETY = 1e-9
 """Relative margin on the reuse test, so that rounding at the list's edge never drops a pair."""
