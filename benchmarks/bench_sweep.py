@@ -1,11 +1,15 @@
 """The Gauss–Seidel sweep alone: contact updates per second on one step of a settled pile.
 
 ``python benchmarks/bench_sweep.py [--disks 16000] [--sweeps 50] [--repeats 15]``
+``python benchmarks/bench_sweep.py --case cases/jiufengershan/quick.yaml --cache-dir DIR``
 
-Builds the benchmark pile of ``slidesim bench`` (``slidesim.bench.bench_pile``), takes the local
-problems and warm-started velocities of one step, and times ``--sweeps`` serial sweeps from that
-same state ``--repeats`` times, printing the fastest (the least disturbed by the rest of the
-machine), in milliseconds and in million contact updates per second, with a checksum of the
+Builds the benchmark pile of ``slidesim bench`` (``slidesim.bench.bench_pile``; frictional, no
+rolling friction, no bonds), or with ``--case`` the case's prepared slab (from the preparation
+cache in ``--cache-dir``: cemented bonds, rolling friction, at rest, dry, after ``--steps``
+steps), takes the local problems and warm-started velocities of one step, and times
+``--sweeps`` serial sweeps from that same state ``--repeats`` times, printing the fastest in CPU
+time of this thread (``time.thread_time``: a shared machine's other processes do not count,
+though they still share the caches), in milliseconds and in million contact updates per second, with a checksum of the
 impulses (equal between two commits that sweep the same bits). Run it at two commits to compare
 the kernel; the sweep count is fixed (tolerance 0), so both do the same work.
 """
@@ -30,9 +34,19 @@ except ImportError:  # before commit 49640c3 the serial driver was nlgs.solve
     serial_solve = nlgs.solve
 
 
-def captured_step(n_disks: int):
-    """(LocalProblems, Bodies) of one step of the settled pile, warm start applied."""
-    sim = bench_pile(n_disks)
+def case_slab(case_path: str, cache_dir: str, steps: int):
+    """The prepared slab of a case (dry, no triggers) after ``steps`` steps."""
+    from slidesim.case import load_case
+    from slidesim.scene.prepare import prepare
+
+    sim = prepare(load_case(case_path), cache_dir=cache_dir).sim
+    for _ in range(steps):
+        sim.step()
+    return sim
+
+
+def captured_step(sim):
+    """(LocalProblems, Bodies) of the next step of ``sim``, warm start applied."""
     captured = {}
     original = nlgs.warm_start
 
@@ -54,22 +68,32 @@ def main() -> None:
     parser.add_argument("--disks", type=int, default=16000)
     parser.add_argument("--sweeps", type=int, default=50)
     parser.add_argument("--repeats", type=int, default=15)
+    parser.add_argument("--measure", choices=sorted(nlgs.MEASURES), default="mean_impulse_change",
+                        help="the convergence measure the sweeps compute (the case files' "
+                        "default: max_velocity_change)")
+    parser.add_argument("--case", help="a case file: sweep its prepared slab instead of the pile")
+    parser.add_argument("--cache-dir", help="the case's preparation cache (with --case)")
+    parser.add_argument("--steps", type=int, default=5,
+                        help="steps of the slab before the one swept (with --case)")
     args = parser.parse_args()
-    p0, b0 = captured_step(args.disks)
-    params = nlgs.SolverParams(0.0, args.sweeps, 1, nlgs.MEAN_IMPULSE_CHANGE, False, 1.0)
+    sim = (case_slab(args.case, args.cache_dir, args.steps) if args.case
+           else bench_pile(args.disks))
+    n_disks = len(sim.disks.r)
+    p0, b0 = captured_step(sim)
+    params = nlgs.SolverParams(0.0, args.sweeps, 1, nlgs.MEASURES[args.measure], False, 1.0)
 
     def once():
         p = nlgs.LocalProblems(*(a.copy() for a in p0))
         b = nlgs.Bodies(*(a.copy() for a in b0))
-        start = time.perf_counter()
+        start = time.thread_time()
         serial_solve(p, b, params)
-        return time.perf_counter() - start, p
+        return time.thread_time() - start, p
 
     once()  # compile or load the kernels
     best = min(once()[0] for _ in range(args.repeats))
     _, p = once()
     n_active = int(p0.active.sum())
-    print(f"{args.disks} disks, {n_active} active contacts, {args.sweeps} sweeps: "
+    print(f"{n_disks} disks, {n_active} active contacts, {args.sweeps} sweeps: "
           f"{best * 1e3:.2f} ms, {n_active * args.sweeps / best / 1e6:.1f} M updates/s; "
           f"checksum {float(np.abs(p.impulse).sum()):.17g}")
 

@@ -91,11 +91,11 @@ def serial_groups(active):
 
 
 @njit(inline="always")
-def _block(q, start, stop, order, rows, relax, partial, block0):
+def _block(q, start, stop, order, rows, relax, measure, partial, block0):
     """Solve block q of the colour order[start:stop]; its sums go to partial[block0 + q]."""
     first = start + q * BLOCK
     change, size, sum_n, du_max, du_sq = sweep_range(order, first, min(stop, first + BLOCK),
-                                                     rows, False, relax)
+                                                     rows, False, relax, measure)
     partial[block0 + q, 0] = change
     partial[block0 + q, 1] = size
     partial[block0 + q, 2] = sum_n
@@ -104,14 +104,14 @@ def _block(q, start, stop, order, rows, relax, partial, block0):
 
 
 @njit(cache=True, parallel=True)
-def _colour_pass(start, stop, order, rows, relax, partial, block0):
+def _colour_pass(start, stop, order, rows, relax, measure, partial, block0):
     """Solve the contacts order[start:stop] (one colour: no shared body) in parallel blocks."""
     for q in prange((stop - start + BLOCK - 1) // BLOCK):
-        _block(q, start, stop, order, rows, relax, partial, block0)
+        _block(q, start, stop, order, rows, relax, measure, partial, block0)
 
 
 @njit(cache=True, parallel=True)
-def _colours_one_thread(colours, colour_ptr, offsets, order, rows, relax, partial):
+def _colours_one_thread(colours, colour_ptr, offsets, order, rows, relax, measure, partial):
     """The colours ``colours`` (each too small to pay a parallel launch) one after the other,
     their blocks in order, in one launch. The contacts of a colour are independent, so the
     bits are those of :func:`_colour_pass`. (A one-iteration parallel loop: its body is
@@ -120,7 +120,7 @@ def _colours_one_thread(colours, colour_ptr, offsets, order, rows, relax, partia
         for col in colours:
             start, stop = colour_ptr[col], colour_ptr[col + 1]
             for q in range((stop - start + BLOCK - 1) // BLOCK):
-                _block(q, start, stop, order, rows, relax, partial, offsets[col])
+                _block(q, start, stop, order, rows, relax, measure, partial, offsets[col])
 
 
 @njit(cache=True)
@@ -133,17 +133,17 @@ def block_offsets(colour_ptr):
 
 
 @njit(cache=True)
-def sweep(order, colour_ptr, offsets, rows, backward, relax, partial):
+def sweep(order, colour_ptr, offsets, rows, backward, relax, measure, partial):
     """One sweep over the groups of :func:`colour_contacts` (or :func:`serial_groups`), the
     colours in reverse if ``backward``, on :class:`~slidesim.engine.contact_rows.Rows`;
     returns the sums of :func:`slidesim.engine.nlgs.sweep_range`, added in a fixed order."""
     n_colours = colour_ptr.shape[0] - 2
     if colour_ptr[n_colours] == 0:  # no colour (the serial order): one plain sweep of the tail
-        return sweep_range(order, 0, colour_ptr[n_colours + 1], rows, backward, relax)
+        return sweep_range(order, 0, colour_ptr[n_colours + 1], rows, backward, relax, measure)
     tail = (0.0, 0.0, 0.0, 0.0, 0.0)
     if backward:
         tail = sweep_range(order, colour_ptr[n_colours], colour_ptr[n_colours + 1], rows, True,
-                           relax)
+                           relax, measure)
     small = np.empty(n_colours, np.int64)  # a run of small colours, swept in one launch
     n_small = 0
     for k in range(n_colours):
@@ -152,18 +152,19 @@ def sweep(order, colour_ptr, offsets, rows, backward, relax, partial):
         if n_col >= PARALLEL_MIN:
             if n_small:
                 _colours_one_thread(small[:n_small], colour_ptr, offsets, order, rows, relax,
-                                    partial)
+                                    measure, partial)
                 n_small = 0
-            _colour_pass(colour_ptr[col], colour_ptr[col + 1], order, rows, relax, partial,
-                         offsets[col])
+            _colour_pass(colour_ptr[col], colour_ptr[col + 1], order, rows, relax, measure,
+                         partial, offsets[col])
         elif n_col > 0:
             small[n_small] = col
             n_small += 1
     if n_small:
-        _colours_one_thread(small[:n_small], colour_ptr, offsets, order, rows, relax, partial)
+        _colours_one_thread(small[:n_small], colour_ptr, offsets, order, rows, relax, measure,
+                            partial)
     if not backward:
         tail = sweep_range(order, colour_ptr[n_colours], colour_ptr[n_colours + 1], rows, False,
-                           relax)
+                           relax, measure)
     change, size, sum_n, du_max, du_sq = tail
     for q in range(offsets[n_colours]):
         change += partial[q, 0]

@@ -45,7 +45,8 @@ def measured_sweep(groups, rows, params, sweeps, previous_sum_n):
     order, colour_ptr, offsets, partial = groups
     backward = params.symmetric and (sweeps % 2 == 1)
     change, size, sum_n, du_max, du_sq = coloured_gs.sweep(order, colour_ptr, offsets, rows,
-                                                           backward, params.relaxation, partial)
+                                                           backward, params.relaxation,
+                                                           params.measure, partial)
     return sweep_measure(params.measure, change, size, sum_n, du_max, du_sq, order.shape[0],
                          previous_sum_n)
 

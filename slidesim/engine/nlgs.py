@@ -21,9 +21,9 @@ import numpy as np
 from numba import njit
 
 from slidesim.engine.contact_rows import (IMP_N, IMP_S, IMP_T, INV_INERTIA, INV_MASS, INV_MN,
-                                          INV_MR, INV_MT, MU_R, MU_S, NX, NY, OMEGA, RADIUS,
-                                          ROLL_LENGTH, TENSILE, U_MIN, UT_TARGET, VX, VY,
-                                          W_TARGET)
+                                          INV_MT, M_N, M_R, M_T, MU_S, NX, NY, OMEGA, RADIUS,
+                                          ROLL_BOUND, ROLL_INV_MR, ROLL_LENGTH, TENSILE, U_MIN,
+                                          UT_TARGET, VX, VY, W_TARGET)
 from slidesim.state import DISK_DISK
 
 MEAN_IMPULSE_CHANGE = 0
@@ -174,11 +174,12 @@ def prepare_local_problems(p, b, start, dt, theta):
 
 
 @njit(cache=True)
-def sweep_range(order, start, stop, rows, backward, relax):
+def sweep_range(order, start, stop, rows, backward, relax, measure):
     """Gauss–Seidel over the contacts order[start:stop] (reversed if ``backward``) of the
     step's :class:`~slidesim.engine.contact_rows.Rows`; returns (Σ|Δr|, Σ|r|, ΣN, max |Δu|,
     Σ|Δu|²) with r = (N, T, S/ℓ) and |Δu| the change of a contact's relative velocity its
-    update made (m/s). ``order`` lists active contacts only. A serial sweep is the whole list; the coloured
+    update made (m/s); with ``measure`` = MAX_VELOCITY_CHANGE only max |Δu| (the others 0: the
+    impulses are the same bits). ``order`` lists active contacts only. A serial sweep is the whole list; the coloured
     sweeps call it on blocks of one colour (:mod:`slidesim.engine.coloured_gs`).
 
     The local solution is written out in full in a plain loop: this is the hot loop, and
@@ -190,12 +191,17 @@ def sweep_range(order, start, stop, rows, backward, relax):
       S = S_old + m_r (w* − w),     projected on |S| ≤ μ_r ℓ (N + N_a) (2.66–2.67)
     With ``relax`` = ω ≠ 1 each unprojected correction is multiplied by ω before its
     projection (projected successive over-relaxation; ω = 1 is the exact local solution).
+    The projections are min/max, not branches: a mispredicted branch per clipped contact cost
+    1.25× a sweep on the frictional pile (measured). min/max keep a NaN correction (Python's
+    max(nan, x) is nan), so a diverging solve still shows in the measure.
     T is solved after N (N passes through the centres, so it does not change u_t), S after T
     (T changes the spins, hence w).
     """
+    max_only = measure == MAX_VELOCITY_CHANGE
     ij = rows.ij
     disk_pairs = rows.disk_pair
     cf = rows.contact
+    rl = rows.rolling
     bd = rows.body
     line_v = rows.line_v
     line_inv_mass = rows.line_inv_mass
@@ -230,36 +236,27 @@ def sweep_range(order, start, stop, rows, backward, relax):
         un = dvx * nx + dvy * ny
         ut = dvx * ny - dvy * nx + spin
         tensile = cf[c, TENSILE]
-        inv_mn = cf[c, INV_MN]
-        inv_mt = cf[c, INV_MT]
         # normal
-        n_new = n_old + relax * (cf[c, U_MIN] - un) / inv_mn
-        if n_new < -tensile:
-            n_new = -tensile
+        n_new = n_old + relax * (cf[c, U_MIN] - un) * cf[c, M_N]
+        n_new = max(n_new, -tensile)
         bound = n_new + tensile
         # tangential (u_t unchanged by the normal impulse)
         t_max = cf[c, MU_S] * bound
-        t_new = t_old + relax * (cf[c, UT_TARGET] - ut) / inv_mt
-        if t_new > t_max:
-            t_new = t_max
-        elif t_new < -t_max:
-            t_new = -t_max
+        t_new = t_old + relax * (cf[c, UT_TARGET] - ut) * cf[c, M_T]
+        t_new = min(max(t_new, -t_max), t_max)
         d_t = t_new - t_old
         # rolling: the spins after the tangential update; μ_r = 0 pins S at 0 (the bound),
-        # so the division and the spins are skipped (bit-identical, 1.6× a frictional sweep)
-        mu_r = cf[c, MU_R]
-        if mu_r > 0.0:
+        # so the spins are skipped (bit-identical, 1.6× a frictional sweep)
+        roll_bound = cf[c, ROLL_BOUND]
+        if roll_bound > 0.0:
             if disk_pair:
                 w = (bd[a, OMEGA] - bd[o, OMEGA]
                      + d_t * (r_a * inv_i_a - bd[o, RADIUS] * bd[o, INV_INERTIA]))
             else:
                 w = bd[a, OMEGA] + d_t * r_a * inv_i_a
-            s_max = mu_r * cf[c, ROLL_LENGTH] * bound
-            s_new = s_old + relax * (cf[c, W_TARGET] - w) / cf[c, INV_MR]
-            if s_new > s_max:
-                s_new = s_max
-            elif s_new < -s_max:
-                s_new = -s_max
+            s_max = roll_bound * bound
+            s_new = s_old + relax * (cf[c, W_TARGET] - w) * cf[c, M_R]
+            s_new = min(max(s_new, -s_max), s_max)
         else:
             s_new = 0.0
         d_n = n_new - n_old
@@ -283,12 +280,17 @@ def sweep_range(order, start, stop, rows, backward, relax):
         cf[c, IMP_T] = t_new
         cf[c, IMP_S] = s_new
         sum_n += n_new
-        du = max(abs(d_n) * inv_mn, abs(d_t) * inv_mt)
+        du = max(abs(d_n) * cf[c, INV_MN], abs(d_t) * cf[c, INV_MT])
+        if max_only:  # the other sums are not needed: 1.06× a sweep (measured)
+            if d_s != 0.0:
+                du = max(du, abs(d_s) * rl[c, ROLL_INV_MR])
+            du_max = max(du, du_max)
+            continue
         if d_s != 0.0 or s_new != 0.0:  # the rolling terms (zero where μ_r = 0)
-            ell = cf[c, ROLL_LENGTH]
+            ell = rl[c, ROLL_LENGTH]
             change += abs(d_n) + abs(d_t) + abs(d_s) / ell
             size += abs(n_new) + abs(t_new) + abs(s_new) / ell
-            du = max(du, abs(d_s) * cf[c, INV_MR] * ell)
+            du = max(du, abs(d_s) * rl[c, ROLL_INV_MR])
         else:
             change += abs(d_n) + abs(d_t)
             size += abs(n_new) + abs(t_new)

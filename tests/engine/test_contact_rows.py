@@ -111,11 +111,18 @@ def test_velocity_measures_of_a_sweep_are_its_largest_and_quadratic_mean_correct
     b.v[0] = [0.0, -G * DT]
     p.u_min[1] = -1.0  # the pair may approach at 1 m/s: its law is met with N = 0
     order = np.arange(2)
-    sums = nlgs.sweep_range(order, 0, 2, contact_rows.pack(p, b, DISK_DISK), False, 1.0)
-    largest = nlgs.sweep_measure(nlgs.MAX_VELOCITY_CHANGE, *sums, 2, 0.0)[0]
-    mean = nlgs.sweep_measure(nlgs.RMS_VELOCITY_CHANGE, *sums, 2, 0.0)[0]
+
+    def measured(measure):
+        rows = contact_rows.pack(p, b, DISK_DISK)
+        sums = nlgs.sweep_range(order, 0, 2, rows, False, 1.0, measure)
+        return nlgs.sweep_measure(measure, *sums, 2, 0.0)[0], rows.contact.copy()
+
+    largest, rows_max = measured(nlgs.MAX_VELOCITY_CHANGE)
+    mean, rows_rms = measured(nlgs.RMS_VELOCITY_CHANGE)
     assert largest == pytest.approx(G * DT, rel=1e-12)
     assert mean == pytest.approx(G * DT / np.sqrt(2.0), rel=1e-12)
+    # the largest correction alone skips the other sums, not the solution
+    np.testing.assert_array_equal(rows_max, rows_rms)
 
 
 @pytest.mark.parametrize("measure", [nlgs.MAX_VELOCITY_CHANGE, nlgs.RMS_VELOCITY_CHANGE])
