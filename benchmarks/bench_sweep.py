@@ -26,12 +26,19 @@ from slidesim.bench import bench_pile
 from slidesim.engine import nlgs
 
 try:
+    from slidesim.engine.domain_gs import DOMAINS, disk_domains
+    from slidesim.engine.gauss_seidel import SERIAL, SLABS
     from slidesim.engine.gauss_seidel import solve as _solve
 
-    def serial_solve(p, b, params):
+    def serial_solve(p, b, params, x=None):
+        if x is None:
+            return _solve(p, b, params, SERIAL, np.zeros(0, np.int64))
+        return _solve(p, b, params, SLABS, disk_domains(x, DOMAINS))
+except ImportError:  # before the slabs, the driver took a flag ``coloured``
+    from slidesim.engine.gauss_seidel import solve as _solve
+
+    def serial_solve(p, b, params, x=None):
         return _solve(p, b, params, False)
-except ImportError:  # before commit 49640c3 the serial driver was nlgs.solve
-    serial_solve = nlgs.solve
 
 
 def case_slab(case_path: str, cache_dir: str, steps: int):
@@ -71,6 +78,9 @@ def main() -> None:
     parser.add_argument("--measure", choices=sorted(nlgs.MEASURES), default="mean_impulse_change",
                         help="the convergence measure the sweeps compute (the case files' "
                         "default: max_velocity_change)")
+    parser.add_argument("--slabs", action="store_true",
+                        help="the domain-decomposed sweep (domain_gauss_seidel) on all threads, "
+                        "timed in wall time (a quiet machine is needed)")
     parser.add_argument("--case", help="a case file: sweep its prepared slab instead of the pile")
     parser.add_argument("--cache-dir", help="the case's preparation cache (with --case)")
     parser.add_argument("--steps", type=int, default=5,
@@ -82,18 +92,22 @@ def main() -> None:
     p0, b0 = captured_step(sim)
     params = nlgs.SolverParams(0.0, args.sweeps, 1, nlgs.MEASURES[args.measure], False, 1.0)
 
+    x = sim.disks.x if args.slabs else None
+    clock = time.perf_counter if args.slabs else time.thread_time
+
     def once():
         p = nlgs.LocalProblems(*(a.copy() for a in p0))
         b = nlgs.Bodies(*(a.copy() for a in b0))
-        start = time.thread_time()
-        serial_solve(p, b, params)
-        return time.thread_time() - start, p
+        start = clock()
+        serial_solve(p, b, params, x)
+        return clock() - start, p
 
     once()  # compile or load the kernels
     best = min(once()[0] for _ in range(args.repeats))
     _, p = once()
     n_active = int(p0.active.sum())
-    print(f"{n_disks} disks, {n_active} active contacts, {args.sweeps} sweeps: "
+    kind = "slabs, wall" if args.slabs else "serial, thread CPU"
+    print(f"{kind}: {n_disks} disks, {n_active} active contacts, {args.sweeps} sweeps: "
           f"{best * 1e3:.2f} ms, {n_active * args.sweeps / best / 1e6:.1f} M updates/s; "
           f"checksum {float(np.abs(p.impulse).sum()):.17g}")
 

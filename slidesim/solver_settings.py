@@ -15,7 +15,7 @@ from slidesim.errors import InputError
 
 VELOCITY_MEASURES = ("max_velocity_change", "rms_velocity_change")
 """Measures in m/s, whose tolerance may be relative to the scene's speed."""
-METHODS = ("gauss_seidel", "coloured_gauss_seidel", "mprgp")
+METHODS = ("gauss_seidel", "coloured_gauss_seidel", "domain_gauss_seidel", "mprgp")
 """Contact solvers by the name used in SolverSettings and case files."""
 ACCELERATIONS = ("none", "anderson")
 """Accelerations of the Gauss–Seidel sweeps."""
@@ -45,7 +45,9 @@ class SolverSettings:
         method: "gauss_seidel" (nonlinear Gauss–Seidel, :mod:`slidesim.engine.nlgs`; the
             reference; serial, in contact order), "coloured_gauss_seidel" (the same sweeps
             over graph-coloured contacts on all cores, :mod:`slidesim.engine.coloured_gs`;
-            bit-identical for any thread count) or "mprgp" (projected conjugate gradient on
+            bit-identical for any thread count), "domain_gauss_seidel" (the serial sweep in
+            an order of two slabs of disks and their interface, the slabs on two cores,
+            :mod:`slidesim.engine.domain_gs`; bit-identical for any thread count) or "mprgp" (projected conjugate gradient on
             all cores, :mod:`slidesim.engine.mprgp`). With "mprgp" the measure must be
             "max_velocity_change" (its residual is the largest violation of a contact law, in
             m/s), ``max_sweeps`` bounds the products W·p and ``symmetric``/``relaxation``/

@@ -20,7 +20,7 @@ import numpy as np
 from slidesim.engine import bonds as bond_kernels
 from slidesim.engine import integrate as integrate_kernels
 from slidesim import time_step
-from slidesim.engine import anderson, contact_list, gauss_seidel, mprgp, nlgs
+from slidesim.engine import anderson, contact_list, domain_gs, gauss_seidel, mprgp, nlgs
 from slidesim.errors import SolverDivergedError, SolverNotConvergedError
 from slidesim.state import DISK_DISK, DISK_LINE, Contacts
 
@@ -213,6 +213,12 @@ def step_tolerance(settings, v_minus) -> float:
     return max(settings.tolerance, settings.relative_tolerance * speed)
 
 
+GROUPINGS = {"gauss_seidel": gauss_seidel.SERIAL, "coloured_gauss_seidel": gauss_seidel.COLOURED,
+             "domain_gauss_seidel": gauss_seidel.SLABS}
+"""The sweeps' order of each Gauss–Seidel method."""
+NO_DOMAINS = np.zeros(0, np.int64)
+
+
 def solve_contacts(sim, v_free, omega_free, line_v_free, line_v_minus, restitution):
     """Nonlinear Gauss–Seidel on the contact impulses (``restitution``: (c, 3) from
     :func:`detect_contacts`); returns v⁺, ω⁺, line v⁺ and stats."""
@@ -241,9 +247,11 @@ def solve_contacts(sim, v_free, omega_free, line_v_free, line_v_minus, restituti
         params = nlgs.SolverParams(tolerance, settings.max_sweeps, settings.min_sweeps,
                                    nlgs.MEASURES[settings.measure], settings.symmetric,
                                    settings.relaxation)
-        coloured = settings.method == "coloured_gauss_seidel"
+        grouping = GROUPINGS[settings.method]
+        domain = (domain_gs.disk_domains(disks.x, domain_gs.DOMAINS)
+                  if grouping == gauss_seidel.SLABS else NO_DOMAINS)
         solve = anderson.solve if settings.acceleration == "anderson" else gauss_seidel.solve
-        sweeps, residual, converged = solve(problems, bodies, params, coloured)
+        sweeps, residual, converged = solve(problems, bodies, params, grouping, domain)
     sim.contact_updates += sweeps * int(problems.active.sum())
     if not converged and settings.on_nonconvergence == "raise":
         raise SolverNotConvergedError(

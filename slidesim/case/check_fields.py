@@ -161,7 +161,7 @@ def _check_solver_run(case: Case, problems: list[Problem]) -> None:
             "solver.acceleration",
             "anderson accelerates the Gauss–Seidel sweeps; mprgp is a conjugate gradient "
             "already",
-            "set solver.acceleration: none, or method gauss_seidel / coloured_gauss_seidel",
+            "set solver.acceleration: none, or a Gauss–Seidel method (gauss_seidel, coloured_gauss_seidel, domain_gauss_seidel)",
         ))
     if case.solver.min_sweeps > case.solver.max_sweeps:
         problems.append(Problem(

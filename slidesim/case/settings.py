@@ -106,11 +106,14 @@ class SolverSpec(_Strict):
         "contacts; mean_impulse_change: mean relative change of the impulses between "
         "sweeps; sum_normal: relative change of ΣN (2.45, thesis).",
     )
-    method: Literal["gauss_seidel", "coloured_gauss_seidel", "mprgp"] = Field(
+    method: Literal["gauss_seidel", "coloured_gauss_seidel", "domain_gauss_seidel",
+                    "mprgp"] = Field(
         default="gauss_seidel",
         description="Contact solver: gauss_seidel (serial nonlinear Gauss–Seidel in contact "
         "order, the reference); coloured_gauss_seidel (the same local solutions over "
-        "graph-coloured contacts on all cores, bit-identical for any thread count); mprgp "
+        "graph-coloured contacts on all cores, bit-identical for any thread count); "
+        "domain_gauss_seidel (the serial sweep ordered as two slabs of disks, swept on two "
+        "cores, then their interface; bit-identical for any thread count); mprgp "
         "(projected conjugate gradient on all cores; needs convergence max_velocity_change). "
         "docs/engine.md, \"Solvers\"; speed and error in docs/benchmarks.md.",
     )

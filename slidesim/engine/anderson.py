@@ -69,8 +69,9 @@ def _project_and_store(x, slots, scale, p, contact, imp):
 
 
 @njit(cache=True)
-def solve(p, b, params, coloured):
-    """Anderson-accelerated sweeps (serial, or coloured if ``coloured``) until the sweep's
+def solve(p, b, params, grouping, domain):
+    """Anderson-accelerated sweeps (in the order ``grouping``, as in
+    :func:`slidesim.engine.gauss_seidel.solve`) until the sweep's
     measure < tolerance or max_sweeps; as :func:`slidesim.engine.gauss_seidel.solve` (velocities
     warm-started on entry, v⁺ on return). Returns (sweeps, final measure, converged)."""
     slots = np.flatnonzero(p.active)
@@ -100,7 +101,7 @@ def solve(p, b, params, coloured):
         scale[3 * s] = np.sqrt(p.inv_mn[c])
         scale[3 * s + 1] = np.sqrt(p.inv_mt[c])
         scale[3 * s + 2] = np.sqrt(p.inv_mr[c])
-    groups = sweep_groups(p, b, coloured)
+    groups = sweep_groups(p, b, grouping, domain)
     rows = pack(p, b, DISK_DISK)
     x = np.empty(size)
     xg = np.empty(size)

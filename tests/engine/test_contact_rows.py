@@ -34,6 +34,7 @@ def _problems(kinds, normals, mu_s=0.5, mu_r=0.0, u_min=0.0, ut_target=0.0):
 
 
 PARAMS = nlgs.SolverParams(1e-12, 100, 1, nlgs.MAX_VELOCITY_CHANGE, False, 1.0)
+NO_DOMAINS = np.zeros(0, np.int64)
 
 
 def test_pack_then_unpack_gives_back_the_same_arrays():
@@ -60,7 +61,7 @@ def test_disk_on_a_fixed_floor_gets_its_weight_in_one_sweep():
     """Signorini (2.40): a disk falling at g Δt onto a fixed line stops; N = m g Δt."""
     p, b = _problems([DISK_LINE], [[0.0, 1.0]])
     b.v[0] = [0.0, -G * DT]
-    sweeps, measure, converged = gauss_seidel.solve(p, b, PARAMS, False)
+    sweeps, measure, converged = gauss_seidel.solve(p, b, PARAMS, gauss_seidel.SERIAL, NO_DOMAINS)
     assert converged and sweeps <= 2
     assert p.impulse[0, 0] == pytest.approx(10.0 * G * DT, rel=1e-12)
     assert abs(b.v[0, 1]) < 1e-15
@@ -71,7 +72,7 @@ def test_sliding_contact_is_held_at_the_coulomb_bound():
     the slip, and slows by μ_s N / m."""
     p, b = _problems([DISK_LINE], [[0.0, 1.0]], mu_s=0.3)
     b.v[0] = [5.0, -G * DT]  # t = (n_y, −n_x) = (1, 0): u_t = +5 m/s
-    gauss_seidel.solve(p, b, PARAMS, False)
+    gauss_seidel.solve(p, b, PARAMS, gauss_seidel.SERIAL, NO_DOMAINS)
     n, t = p.impulse[0, 0], p.impulse[0, 1]
     assert n == pytest.approx(10.0 * G * DT)
     assert t == pytest.approx(-0.3 * n)
@@ -84,7 +85,7 @@ def test_two_disks_pressed_together_separate_at_zero_normal_velocity():
     p, b = _problems([DISK_DISK], [[1.0, 0.0]], mu_s=0.0)
     b.v[:] = [[-1.0, 0.0], [1.0, 0.0]]  # disk 0 at the right of disk 1 (n from 1 to 0): closing
     momentum = (b.v / b.inv_mass[:, None]).sum(axis=0)
-    gauss_seidel.solve(p, b, PARAMS, False)
+    gauss_seidel.solve(p, b, PARAMS, gauss_seidel.SERIAL, NO_DOMAINS)
     assert b.v[0, 0] - b.v[1, 0] == pytest.approx(0.0, abs=1e-14)
     np.testing.assert_allclose((b.v / b.inv_mass[:, None]).sum(axis=0), momentum, atol=1e-12)
     assert p.impulse[0, 0] > 0.0
@@ -97,8 +98,8 @@ def test_serial_and_coloured_orders_agree_on_a_small_problem():
     b1.v[:] = [[0.2, -0.5], [0.0, 0.3]]
     p2, b2 = _problems([DISK_LINE, DISK_DISK], [[0.0, 1.0], [0.6, 0.8]])
     b2.v[:] = b1.v
-    s1 = gauss_seidel.solve(p1, b1, PARAMS, False)
-    s2 = gauss_seidel.solve(p2, b2, PARAMS, True)
+    s1 = gauss_seidel.solve(p1, b1, PARAMS, gauss_seidel.SERIAL, NO_DOMAINS)
+    s2 = gauss_seidel.solve(p2, b2, PARAMS, gauss_seidel.COLOURED, NO_DOMAINS)
     assert s1[2] and s2[2]
     np.testing.assert_allclose(p1.impulse, p2.impulse, rtol=1e-10, atol=1e-14)
 
@@ -132,7 +133,8 @@ def test_velocity_measures_stop_the_same_solve_at_the_same_solution(measure):
     p, b = _problems([DISK_LINE, DISK_DISK], [[0.0, 1.0], [0.0, -1.0]])
     b.v[:] = [[0.0, -G * DT], [0.0, -G * DT]]
     sweeps, measure_value, converged = gauss_seidel.solve(
-        p, b, nlgs.SolverParams(1e-12, 1000, 1, measure, False, 1.0), False)
+        p, b, nlgs.SolverParams(1e-12, 1000, 1, measure, False, 1.0), gauss_seidel.SERIAL,
+        NO_DOMAINS)
     assert converged and measure_value < 1e-12
     np.testing.assert_allclose(b.v, 0.0, atol=1e-12)
     assert p.impulse[0, 0] == pytest.approx(30.0 * G * DT, rel=1e-9)  # both disks' weight

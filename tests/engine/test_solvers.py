@@ -19,7 +19,7 @@ from slidesim.simulation import Simulation, SolverSettings
 from slidesim.state import DISK_DISK
 
 G = 9.81
-METHODS = ("gauss_seidel", "coloured_gauss_seidel", "mprgp")
+METHODS = ("gauss_seidel", "coloured_gauss_seidel", "domain_gauss_seidel", "mprgp")
 
 
 def velocity_solver(method: str, tolerance: float = 1e-7, max_sweeps: int = 20000):
@@ -81,7 +81,7 @@ def test_contacts_on_a_moving_line_are_solved_serially():
     assert len(on_piston) == 5 and set(tail) == set(on_piston)
 
 
-@pytest.mark.parametrize("method", ["coloured_gauss_seidel", "mprgp"])
+@pytest.mark.parametrize("method", ["coloured_gauss_seidel", "domain_gauss_seidel", "mprgp"])
 def test_parallel_solvers_give_the_same_bits_for_any_thread_count(bonded_pile, method):
     sim, state, _ = bonded_pile
     if numba.config.NUMBA_NUM_THREADS < 2:
@@ -101,7 +101,7 @@ def test_parallel_solvers_give_the_same_bits_for_any_thread_count(bonded_pile, m
     assert np.array_equal(x1, x2) and np.array_equal(v1, v2) and np.array_equal(p1, p2)
 
 
-@pytest.mark.parametrize("method", ["coloured_gauss_seidel", "mprgp"])
+@pytest.mark.parametrize("method", ["coloured_gauss_seidel", "domain_gauss_seidel", "mprgp"])
 def test_every_solver_meets_the_same_laws_and_floor_load(bonded_pile, method):
     """At 1e-7 m/s the floor load of the three solvers agrees to 0.1 % (the difference a
     velocity residual of 1e-7 m/s allows on a 300-disk pile is ≈ 1e-6 of the weight; the rest
