@@ -18,6 +18,7 @@ Run: ``python benchmarks/bench_slope_sweeps.py [CASE] --min-sweeps 2 40 [--toler
 """
 
 import argparse
+import dataclasses
 import json
 import time
 from pathlib import Path
@@ -31,7 +32,8 @@ ROOT = Path(__file__).resolve().parents[1]
 def one(case_path: Path, min_sweeps: int, tolerance: float | None,
         convergence: str | None = None, relative_tolerance: float | None = None,
         max_sweeps: int | None = None) -> dict:
-    case = load_case(case_path)
+    loaded = load_case(case_path)
+    case = loaded.case
     solver = case.solver.model_dump(exclude_unset=True)
     solver["min_sweeps"] = min_sweeps
     if convergence is not None:  # a new measure: its own defaults, unless given below
@@ -47,7 +49,7 @@ def one(case_path: Path, min_sweeps: int, tolerance: float | None,
         spec = type(case.solver).model_validate({**solver, "max_sweeps": min_sweeps})
     case = case.model_copy(update={"solver": spec})
     cpu = time.process_time()
-    scene = prepare(case, use_cache=False)
+    scene = prepare(dataclasses.replace(loaded, case=case), use_cache=False)
     cpu = time.process_time() - cpu
     rel = scene.relaxation
     final = rel.equilibrate or rel.settle

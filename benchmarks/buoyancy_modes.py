@@ -32,7 +32,8 @@ MEMBER_KEYS = ("critical_water_height_m", "max_velocity_mps", "max_mean_velocity
 
 def wetted_area(case_path: str, result: str, h_max: float = 30.0, dh: float = 0.01) -> dict:
     """Solid area (m², per metre of slice) carrying pressure at each height, by mode."""
-    geometry = WaterTable.from_case(load_case(case_path)).geometry
+    loaded = load_case(case_path)
+    geometry = WaterTable.from_case(loaded.case, loaded.section).geometry
     with h5py.File(result, "r") as f:
         r = f["disks/radius"][:]
         x = f["disks/reference_position"][:]

@@ -179,8 +179,7 @@ def slab_at_rest(case_path, duration, tolerances, variants, max_sweeps, out):
     from slidesim.case import load_case
     from slidesim.scene.prepare import prepare
 
-    case = load_case(case_path)
-    prepared = prepare(case, progress=None)
+    prepared = prepare(load_case(case_path), progress=None)
     start = prepared.sim.state_dict()
     own = prepared.sim.solver
 

@@ -34,22 +34,23 @@ def check_command(ctx: click.Context, case: Path, as_json: bool) -> None:
             click.echo(str(exc), err=True)
         ctx.exit(EXIT_BAD_INPUT)
         return
-    resolved = loaded.resolved()
-    size = loaded.size_estimate
+    validated = loaded.case
+    resolved = validated.resolved()
+    size = validated.size_estimate
     if as_json:
         estimate = {"size_estimate": size.as_dict()} if size is not None else {}
-        notes = {"section_notes": loaded.section_notes} if loaded.section_notes else {}
+        notes = {"section_notes": validated.section_notes} if validated.section_notes else {}
         mappings = {name: dataclasses.asdict(m.strength_mapping)
-                    for name, m in loaded.materials.items() if m.strength_mapping is not None}
+                    for name, m in validated.materials.items() if m.strength_mapping is not None}
         targets = {"strength_targets": mappings} if mappings else {}
         click.echo(json.dumps({**resolved, **estimate, **notes, **targets}, ensure_ascii=False))
         return
     click.echo(f"# {case}: valid")
-    for note in loaded.section_notes:
+    for note in validated.section_notes:
         click.echo(f"# note: {note}")
     if size is not None:
         click.echo(f"# size: {size.summary()}")
-    for name, material in loaded.materials.items():
+    for name, material in validated.materials.items():
         if material.strength_mapping is not None:
             target = material.strength
             click.echo(f"# strength target of {name}: φ*_P {target.phi_peak_deg:g}°, c "

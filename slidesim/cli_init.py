@@ -84,7 +84,7 @@ def init_command(out_dir: Path, dip_deg, length_m, thicknesses, d_min_m, d_max_m
     section_path.write_text(json.dumps(to_geojson(section), indent=1) + "\n")
     case_path.write_text(simple_case_text(opts, SECTION_NAME))
     try:
-        case = load_case(case_path)
+        case = load_case(case_path).case
     except CaseError as exc:  # e.g. grains larger than a layer: say which option to change
         for p in (case_path, section_path):
             p.unlink(missing_ok=True)

@@ -72,15 +72,15 @@ def run_member(folder: str, cache_dir: str | None, vtk: bool, figures: bool) -> 
     (path / ERROR_NAME).unlink(missing_ok=True)
     options = {"vtk": vtk, "progress": False, "cache_dir": cache_dir, "figures": figures}
     try:
-        case = load_case(path / CASE_NAME)
+        loaded = load_case(path / CASE_NAME)
         resume = (path / CHECKPOINT_NAME).is_file()
         try:
-            run_case(case, path, resume=resume, overwrite=not resume, **options)
+            run_case(loaded, path, resume=resume, overwrite=not resume, **options)
         except InputError:
             if not resume:
                 raise
             # a checkpoint this case cannot continue (another slidesim version): start again
-            run_case(case, path, overwrite=True, **options)
+            run_case(loaded, path, overwrite=True, **options)
     except Exception as exc:  # noqa: BLE001 — recorded in error.json and the table
         summary = read_summary(path)  # a diverged run still writes its summary
         if summary is not None:

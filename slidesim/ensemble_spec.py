@@ -295,7 +295,7 @@ def build_ensemble(case_path: str | Path, vary: list[str], n_seeds: int) -> Ense
 
     if n_seeds < 1:
         raise InputError(f"--seeds {n_seeds}: give at least 1 seed")
-    case = load_case(case_path)  # the case itself first: its own errors name its file
+    case = load_case(case_path).case  # the case itself first: its own errors name its file
     case_path = Path(case.source_path)
     data = load_yaml(case.source_text)
     variations = [parse_vary(text) for text in vary]

@@ -16,13 +16,13 @@ def test_default_case_is_valid_and_small(tmp_path):
     result = CliRunner().invoke(main, ["init", "--out", str(tmp_path), "--json"])
     assert result.exit_code == 0, result.output
     payload = json.loads(result.stdout)
-    case = load_case(payload["case"])
-    assert case.cross_section.domain_names == ["L1", "L2"]
+    loaded = load_case(payload["case"])
+    assert loaded.section.domain_names == ["L1", "L2"]
     assert 300 < payload["size_estimate"]["n_disks"] < 1500  # a run of minutes
     text = (tmp_path / "case.yaml").read_text()
     assert text.count("#") > 15  # every section commented
-    bound = 0.05 * (0.5 * case.materials['L1'].grains.d_min_m / 9.81) ** 0.5
-    assert case.solver.dt_s <= 0.26 * bound  # a quarter of the stability bound, 2 digits
+    bound = 0.05 * (0.5 * loaded.case.materials['L1'].grains.d_min_m / 9.81) ** 0.5
+    assert loaded.case.solver.dt_s <= 0.26 * bound  # a quarter of the stability bound, 2 digits
 
 
 def test_options_reach_the_case(tmp_path):
@@ -30,8 +30,9 @@ def test_options_reach_the_case(tmp_path):
             "5,8,12", "--d-min-m", "1", "--d-max-m", "3", "--mu-s", "0.5", "--sigma-a", "2e5",
             "--water-height-m", "12"]
     assert CliRunner().invoke(main, args).exit_code == 0
-    case = load_case(tmp_path / "case.yaml")
-    assert case.cross_section.domain_names == ["L1", "L2", "L3"]
+    loaded = load_case(tmp_path / "case.yaml")
+    assert loaded.section.domain_names == ["L1", "L2", "L3"]
+    case = loaded.case
     assert case.materials["L3"].mu_s == 0.5 and case.materials["L1"].sigma_a_n_m == 2e5
     assert case.materials["L2"].grains.d_max_m == 3
     assert case.triggers.water_table.final_height_m == 12

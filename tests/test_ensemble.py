@@ -246,7 +246,7 @@ def test_synchronous_ensemble_writes_members_and_tables(synchronous):
     assert [r["seed"] for r in rows] == ["2", "3", "2", "3"]
     for r in rows:
         member = out / "members" / r["member"]
-        case = load_case(member / "case.yaml")
+        case = load_case(member / "case.yaml").case
         assert case.solver.tolerance == float(r["solver.tolerance"])
         assert case.run.seed == int(r["seed"]) == case.run.preparation.deposition.seed
         summary = json.loads((member / "summary.json").read_text())

@@ -51,7 +51,7 @@ def test_mix_domains_is_symmetric_in_every_parameter():
 def test_case_files_use_the_same_rule():
     from slidesim.case import load_case
 
-    case = load_case("cases/jiufengershan/quick.yaml")
+    case = load_case("cases/jiufengershan/quick.yaml").case
     table = case.interaction_table()
     domains = list(case.domain_materials)
     for i, a in enumerate(domains):

@@ -70,7 +70,7 @@ def test_line_target_follows_eqs_5_1_to_5_4():
 def test_case_with_strength_targets_resolves_to_contact_parameters(tmp_path):
     path = _case(tmp_path, f"    strength: {{phi_peak_deg: {PHI}, c_peak_kpa: {C_KPA}}}",
                  "    strength: {phi_deg: 25.0, c_kpa: 10.0}")
-    case = load_case(path)
+    case = load_case(path).case
     rock = case.materials["rock"]
     mapping = material_parameters(PHI, C_KPA)
     assert (rock.mu_s, rock.mu_r, rock.sigma_a_n_m) == (mapping.mu_s, mapping.mu_r,
@@ -83,7 +83,7 @@ def test_case_with_strength_targets_resolves_to_contact_parameters(tmp_path):
     resolved = case.resolved()
     resolved["section"] = yaml.safe_load(path.read_text())["section"]
     again.write_text(yaml.safe_dump(resolved, allow_unicode=True))
-    assert load_case(again).materials["rock"].mu_s == rock.mu_s
+    assert load_case(again).case.materials["rock"].mu_s == rock.mu_s
 
 
 @pytest.mark.parametrize("material, words", [

@@ -125,7 +125,7 @@ def test_case_files_take_an_adaptive_step_within_the_bounds(tmp_path):
     (tmp_path / "section.geojson").write_text((root / "section.geojson").read_text())
     ok = text.replace("  dt_s: 4.0e-3 ", "  adaptive: {dt_max_s: 0.02}\n  dt_s: 4.0e-3 ")
     (tmp_path / "case.yaml").write_text(ok)
-    control = time_step_control(load_case(tmp_path / "case.yaml"))
+    control = time_step_control(load_case(tmp_path / "case.yaml").case)
     assert (control.dt_min, control.dt_max, control.displacement_fraction) == (4e-3, 0.02, 0.05)
     too_long = ok.replace("dt_max_s: 0.02", "dt_max_s: 0.05")  # bound 0.05·√(2/9.81) = 0.0226
     (tmp_path / "case.yaml").write_text(too_long)

@@ -22,8 +22,10 @@ The package, one concept per module (everything is importable from ``slidesim.ca
 - validation: :mod:`~slidesim.case.problems` (:class:`Problem`, :class:`CaseError`),
   :mod:`~slidesim.case.check_section`, :mod:`~slidesim.case.check_fields`,
   :mod:`~slidesim.case.check_triggers`;
-- :mod:`~slidesim.case.loader` (:func:`load_case`, :func:`parse_case`) and
-  :mod:`~slidesim.case.cache_key` (:func:`case_cache_key`).
+- :mod:`~slidesim.case.loader` (:func:`load_case`, :func:`parse_case`), which return a
+  :class:`LoadedCase` (:mod:`~slidesim.case.loaded`: the :class:`Case`, pure data, and the
+  cross-section its validation loaded), and :mod:`~slidesim.case.cache_key`
+  (:func:`case_cache_key`).
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from slidesim.case.base import LineRole, Point
 from slidesim.case.cache_key import (CACHE_FORMAT, CACHE_PARTS, canonical_sha256,
                                      case_cache_key)
 from slidesim.case.check_fields import NAME_PATTERN, max_time_step
+from slidesim.case.loaded import LoadedCase
 from slidesim.case.loader import load_case, parse_case
 from slidesim.case.materials import (BondSpec, GrainsSpec, InteractionSpec, LineSpec,
                                      LineStrengthSpec, MaterialSpec, ResidualSpec,
@@ -64,7 +67,7 @@ from slidesim.case.problems import (  # noqa: F401, E402
 __all__ = [
     "AdaptiveStepSpec", "BondSpec", "CACHE_FORMAT", "CACHE_PARTS", "Case", "CaseError",
     "DT_SAFETY", "DepositionSpec", "DomainSpec", "ErosionSpec", "GRAVITY_M_S2", "GrainsSpec",
-    "InteractionSpec", "LineRole", "LineSpec", "LineStrengthSpec", "MaterialSpec",
+    "InteractionSpec", "LineRole", "LineSpec", "LineStrengthSpec", "LoadedCase", "MaterialSpec",
     "NAME_PATTERN", "Point", "PreparationSpec", "Problem", "RelaxationSpec", "ResidualSpec",
     "RunSpec", "SCHEMA_MODELS", "SectionLineSpec", "SectionSpec", "SeismicSpec",
     "SlipWeakeningSpec", "SolverSpec", "StopSpec", "StrengthSpec", "TriggersSpec",

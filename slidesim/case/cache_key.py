@@ -4,11 +4,13 @@ from __future__ import annotations
 
 import hashlib
 import json
-from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from slidesim import __version__
-from slidesim.case.model import Case
+from slidesim.case.loaded import LoadedCase
+
+if TYPE_CHECKING:  # pragma: no cover
+    from slidesim.scene.crosssection import CrossSection
 
 CACHE_FORMAT = 2
 """Bumped when the content hashed by :func:`case_cache_key` changes meaning, or the preparation
@@ -20,45 +22,41 @@ CACHE_PARTS = ("deposited", "relaxed")
 """The cached states of a scene: the deposited packing, and the packing relaxed under gravity."""
 
 
-def _section_fingerprint(case: Case) -> dict[str, Any]:
-    """The section's geometry as loaded (names, materials, roles, coordinates), not its path."""
-    cs = case.cross_section
-    if cs is not None and hasattr(cs, "domains") and hasattr(cs, "lines"):
-        import shapely
+def _section_fingerprint(section: CrossSection) -> dict[str, Any]:
+    """The section's geometry as loaded (names, materials, roles, coordinates in m), not the
+    path of its file."""
+    import shapely
 
-        return {
-            "domains": [
-                {"name": d.name, "material": d.material,
-                 "rings": [shapely.get_coordinates(r).tolist()
-                           for r in (d.polygon.exterior, *d.polygon.interiors)]}
-                for d in cs.domains
-            ],
-            "lines": [{"name": ln.name, "role": ln.role,
-                       "points": [[float(x), float(y)] for x, y in ln.points]} for ln in cs.lines],
-        }
-    sec = case.section
-    if sec.file is not None:
-        data = case.path_of(sec.file).read_bytes()
-        return {"file_sha256": hashlib.sha256(data).hexdigest(), "suffix": Path(sec.file).suffix}
-    return sec.model_dump(mode="json", exclude_none=True)
+    return {
+        "domains": [
+            {"name": d.name, "material": d.material,
+             "rings": [shapely.get_coordinates(r).tolist()
+                       for r in (d.polygon.exterior, *d.polygon.interiors)]}
+            for d in section.domains
+        ],
+        "lines": [{"name": ln.name, "role": ln.role,
+                   "points": [[float(x), float(y)] for x, y in ln.points]}
+                  for ln in section.lines],
+    }
 
 
-def case_cache_key(case: Case, part: str = "relaxed") -> str:
-    """sha256 of the canonical JSON of what builds a scene state (``part`` in CACHE_PARTS).
+def case_cache_key(loaded: LoadedCase, part: str = "relaxed") -> str:
+    """sha256 of the canonical JSON of what builds a scene state (``part`` in CACHE_PARTS) of a
+    loaded case.
 
-    ``deposited``: section geometry (file content, not its path), materials, deposition settings
+    ``deposited``: section geometry (as loaded, not its file's path), materials, deposition settings
     and seed. ``relaxed`` adds the relaxation criterion, the solver and the lines' and pairs'
     contact parameters (the relaxation runs in the box of lines). Run duration, triggers, output
     and stop criteria do not enter.
     """
     if part not in CACHE_PARTS:
         raise ValueError(f"unknown cache part {part!r}; expected one of {CACHE_PARTS}")
-    resolved = case.resolved()
+    resolved = loaded.case.resolved()
     content: dict[str, Any] = {
         "format": CACHE_FORMAT,
         "version": __version__,
         "part": part,
-        "section": _section_fingerprint(case),
+        "section": _section_fingerprint(loaded.section),
         "materials": resolved["materials"],
         "deposition": resolved["run"]["preparation"]["deposition"],
     }

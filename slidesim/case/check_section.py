@@ -3,11 +3,14 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from slidesim.case.model import Case
 from slidesim.case.problems import Problem, _closest
 from slidesim.case.section_spec import SectionSpec
+
+if TYPE_CHECKING:  # pragma: no cover
+    from slidesim.scene.crosssection import CrossSection
 
 
 def _names_and_attr(collection: Any, attr: str) -> dict[str, Any]:
@@ -26,22 +29,23 @@ def _names_and_attr(collection: Any, attr: str) -> dict[str, Any]:
     return out
 
 
-def _check_section(case: Case, problems: list[Problem]) -> None:
-    """Form of `section`, names, and its geometry through slidesim.scene.crosssection."""
+def _check_section(case: Case, problems: list[Problem]) -> CrossSection | None:
+    """Form of `section`, names, and its geometry through slidesim.scene.crosssection; the
+    loaded cross-section, or None where a problem stopped it from loading."""
     sec = case.section
     inline = sec.domains is not None or sec.lines is not None
     if sec.file is not None and inline:
         problems.append(Problem("section", "both `file` and inline `domains`/`lines` are given",
                                 "keep either file: or domains: with lines:"))
-        return
+        return None
     if sec.file is None and not inline:
         problems.append(Problem("section", "no geometry: neither `file` nor `domains`/`lines`",
                                 "add file: PATH.geojson, or inline domains: and lines:"))
-        return
+        return None
     if sec.file is None and (sec.lines_file or sec.domains_layer or sec.lines_layer or sec.fields):
         problems.append(Problem("section", "lines_file, domains_layer, lines_layer and fields "
                                 "go with `file`", "add file: or remove them"))
-        return
+        return None
     if sec.file is not None:
         for key in ("file", "lines_file"):
             if getattr(sec, key) is None:
@@ -51,18 +55,18 @@ def _check_section(case: Case, problems: list[Problem]) -> None:
                 problems.append(Problem(f"section.{key}", f"{path} is a folder, not a section "
                                         "file", "give the .geojson, .gpkg, .dxf or .wkt file "
                                         "inside it"))
-                return
+                return None
             if not path.is_file():
                 problems.append(Problem(f"section.{key}", f"file not found: {path}",
                                         "give a path relative to the case file"))
-                return
+                return None
     else:
         if not sec.domains:
             problems.append(Problem("section.domains", "no domains", "add at least one domain"))
         if not sec.lines:
             problems.append(Problem("section.lines", "no lines", "add the lines of the box"))
         if not sec.domains or not sec.lines:
-            return
+            return None
         seen: set[str] = set()
         for i, dom in enumerate(sec.domains):
             if dom.name in seen:
@@ -93,7 +97,7 @@ def _check_section(case: Case, problems: list[Problem]) -> None:
     except ImportError as exc:  # the geometry module is part of the package
         problems.append(Problem("section", f"cannot check the geometry: {exc}",
                                 "install slidesim completely (slidesim.scene.crosssection)"))
-        return
+        return None
     spec = sec.model_dump(mode="json", exclude_none=True)
     try:
         from slidesim.scene import section_files
@@ -123,8 +127,7 @@ def _check_section(case: Case, problems: list[Problem]) -> None:
         if mentions_degrees:  # the section-level check says it better than the per-domain one
             problems[:] = [p for p in problems
                            if not (p.path.startswith("section.domains") and "degrees" in p.message)]
-        return
-    case._cross_section = cs
+        return None
     case._section_notes = list(getattr(cs, "notes", []))
     if sec.file is not None:
         case._domain_materials = {
@@ -136,6 +139,7 @@ def _check_section(case: Case, problems: list[Problem]) -> None:
             for k, v in _names_and_attr(getattr(cs, "lines", None), "role").items()
         }
         _check_extent_file(case, cs, problems)
+    return cs
 
 
 def _section_item_path(sec: SectionSpec, message: str) -> str:

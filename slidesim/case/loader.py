@@ -1,24 +1,30 @@
 """Loading a case: read and parse the file, validate the models, then :func:`_cross_check`
-(what needs the whole case). Every problem is raised at once as a :class:`CaseError`."""
+(what needs the whole case, the section's geometry loaded on the way). Every problem is raised at
+once as a :class:`CaseError`; a valid case comes back as a :class:`LoadedCase`."""
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pydantic import ValidationError
 
 from slidesim.case.check_fields import _check_materials, _check_names, _check_solver_run
 from slidesim.case.check_section import _check_section
 from slidesim.case.check_triggers import _check_triggers
+from slidesim.case.loaded import LoadedCase
 from slidesim.case.model import Case
 from slidesim.case.problems import CaseError, Problem, _problem_from_pydantic
 from slidesim.yaml_input import YamlInputError, load_yaml
 
+if TYPE_CHECKING:  # pragma: no cover
+    from slidesim.scene.crosssection import CrossSection
 
-def load_case(path: str | Path) -> Case:
+
+def load_case(path: str | Path) -> LoadedCase:
     """Read, parse (:func:`slidesim.yaml_input.load_yaml`: safe, duplicate keys refused) and
-    validate a case file; raise :class:`CaseError`."""
+    validate a case file: the case and its cross-section (:class:`LoadedCase`); raise
+    :class:`CaseError`."""
     path = Path(path).expanduser()
     if path.is_dir():
         raise CaseError([Problem("CASE", f"{path} is a folder", "give the case file (.yaml) "
@@ -54,8 +60,9 @@ def parse_case(
     base_dir: str | Path = ".",
     source_text: str = "",
     source_path: str | Path | None = None,
-) -> Case:
-    """Validate already-parsed case data (a dict); raise :class:`CaseError`.
+) -> LoadedCase:
+    """Validate already-parsed case data (a dict): the case and its cross-section
+    (:class:`LoadedCase`); raise :class:`CaseError`.
 
     Every problem is reported at once, each with its path and its fix:
 
@@ -84,24 +91,25 @@ def parse_case(
     case._source_text = source_text
     case._source_path = Path(source_path).resolve() if source_path is not None else None
     case._base_dir = Path(base_dir).resolve()
-    problems = _cross_check(case)
+    problems, section = _cross_check(case)
     if problems:
         raise CaseError(problems, source_path)
-    return case
+    return LoadedCase(case, section)
 
-def _cross_check(case: Case) -> list[Problem]:
+def _cross_check(case: Case) -> tuple[list[Problem], CrossSection | None]:
+    """The problems found across the case, and its cross-section (None where it failed)."""
     problems: list[Problem] = []
     _check_materials(case, problems)
     _check_solver_run(case, problems)
-    _check_section(case, problems)
+    section = _check_section(case, problems)
     if case._line_roles or case._domain_materials:  # names known (else the section failed)
         _check_names(case, problems)
-        _check_triggers(case, problems)
-    if not problems and case._cross_section is not None:
+        _check_triggers(case, section, problems)
+    if not problems and section is not None:
         from slidesim.scene.size_estimate import estimate, size_problem
 
-        case._size = estimate(case)
+        case._size = estimate(case, section)
         too_big = size_problem(case, case._size)
         if too_big:
             problems.append(Problem(*too_big))
-    return problems
+    return problems, section

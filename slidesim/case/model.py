@@ -44,7 +44,6 @@ class Case(_Strict):
     _source_text: str = PrivateAttr(default="")
     _source_path: Path | None = PrivateAttr(default=None)
     _base_dir: Path = PrivateAttr(default_factory=Path.cwd)
-    _cross_section: Any = PrivateAttr(default=None)
     _domain_materials: dict[str, str] = PrivateAttr(default_factory=dict)
     _line_roles: dict[str, str] = PrivateAttr(default_factory=dict)
     _size: Any = PrivateAttr(default=None)
@@ -74,11 +73,6 @@ class Case(_Strict):
     def base_dir(self) -> Path:
         """Directory that relative paths in the case refer to."""
         return self._base_dir
-
-    @property
-    def cross_section(self) -> Any:
-        """The :class:`slidesim.scene.crosssection.CrossSection` loaded during validation."""
-        return self._cross_section
 
     @property
     def domain_materials(self) -> dict[str, str]:

@@ -141,21 +141,25 @@ class Trigger:
         """The trigger's spec in ``case``; None when the case does not use it."""
         return getattr(case.triggers, self.name, None)
 
-    def check(self, case, spec) -> list[tuple[str, str, str]]:
+    def check(self, case, section, spec) -> list[tuple[str, str, str]]:
         """The cross-checks of the spec against the rest of a validated case (the lines it
         names, the files it reads, ...): (path, message, fix) of each problem, reported by the
         case loader with all the others (:mod:`slidesim.case.check_triggers`). The section's
-        line names are known (``case.line_roles``); its geometry ``case.cross_section`` may
-        be None (the section failed its own checks). None by default."""
+        line names are known (``case.line_roles``); its geometry ``section`` (a
+        :class:`~slidesim.scene.crosssection.CrossSection`, m) may be None (the section failed
+        its own checks). None by default."""
         return []
 
-    def install(self, case, spec, sim, start_time: float, installed: InstalledTriggers) -> Any:
+    def install(self, case, section, spec, sim, start_time: float,
+                installed: InstalledTriggers) -> Any:
         """Add the trigger to ``sim`` (time origin ``start_time``, s) and fill what it provides
-        in ``installed`` (``water``, ``hooks``); returns the installed object."""
+        in ``installed`` (``water``, ``hooks``); ``section`` is the case's cross-section (m).
+        Returns the installed object."""
         raise NotImplementedError
 
-    def end_time(self, case, spec) -> float:
-        """Time (s since the relaxed state) when the trigger has finished."""
+    def end_time(self, case, section, spec) -> float:
+        """Time (s since the relaxed state) when the trigger has finished; ``section`` is the
+        case's cross-section (m)."""
         raise NotImplementedError
 
     def longest_step(self, case, spec) -> float | None:

@@ -51,8 +51,8 @@ class ErosionWindow:
     """A window moving along a line that removes the disks whose centres enter it.
 
     Args:
-        points: (k, 2) m, the polyline the window moves along (e.g. ``case.cross_section
-            .line(name).points`` or the simulation's line).
+        points: (k, 2) m, the polyline the window moves along (e.g. the section's
+            ``section.line(name).points`` or the simulation's line).
         width: m, length of the window along the line.
         thickness: m, extent normal to the line.
         speed: m/s, speed of the window along the line (≥ 0).
@@ -82,14 +82,16 @@ class ErosionWindow:
         self.history: list[tuple[float, int]] = []
 
     @classmethod
-    def from_case(cls, case, thickness: float, start_time: float = 0.0,
+    def from_case(cls, case, section, thickness: float, start_time: float = 0.0,
                   side: str = "left") -> "ErosionWindow":
-        """From ``triggers.erosion``; the case has no thickness field, so it is an argument
-        (e.g. the largest grain diameter, to erode the grains that touch the line)."""
+        """From ``triggers.erosion`` of ``case``, along its line in ``section`` (the case's
+        :class:`~slidesim.scene.crosssection.CrossSection`); the case has no thickness field,
+        so it is an argument (m, e.g. the largest grain diameter, to erode the grains that
+        touch the line)."""
         spec = case.triggers.erosion
         if spec is None:
             raise InputError("the case has no triggers.erosion")
-        points = case.cross_section.line(spec.line).points
+        points = section.line(spec.line).points
         return cls(points, spec.window_m, thickness, spec.speed_m_s, spec.start_m, start_time, side)
 
     def window(self, t: float) -> tuple[float, float] | None:
@@ -127,35 +129,35 @@ class ErosionTrigger(Trigger):
 
     name = "erosion"
 
-    def check(self, case, spec):
+    def check(self, case, section, spec):
         """The window's line exists, and (with the section's geometry) sweeps some domain."""
         lines = case.line_roles
         if spec.line not in lines:
             return [("triggers.erosion.line", f"unknown name '{spec.line}' in "
                      f"triggers.erosion.line; known lines: {', '.join(lines) or '(none)'}",
                      f"use a line of the section{did_you_mean(spec.line, list(lines))}")]
-        if case.cross_section is None:
+        if section is None:
             return []
-        return _reach_problems(case, spec)
+        return _reach_problems(case, section, spec)
 
-    def install(self, case, spec, sim, start_time, installed):
-        window = ErosionWindow.from_case(case, thickness=case_thickness(case),
+    def install(self, case, section, spec, sim, start_time, installed):
+        window = ErosionWindow.from_case(case, section, thickness=case_thickness(case),
                                          start_time=start_time)
         installed.hooks.append(window)
         return window
 
-    def end_time(self, case, spec):
-        pts = np.asarray(case.cross_section.line(spec.line).points, float)
+    def end_time(self, case, section, spec):
+        pts = np.asarray(section.line(spec.line).points, float)
         length = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
         return max(0.0, length - spec.start_m) / spec.speed_m_s
 
 
-def _reach_problems(case, spec) -> list[tuple[str, str, str]]:
-    """The erosion window must sweep some granular domain, or it would remove nothing."""
+def _reach_problems(case, section, spec) -> list[tuple[str, str, str]]:
+    """The erosion window must sweep some granular domain of ``section``, or it would remove
+    nothing."""
     import shapely
     from shapely import ops
 
-    section = case.cross_section
     line = shapely.LineString(section.line(spec.line).points)
     if spec.start_m >= line.length:
         return [("triggers.erosion.start_m", f"{spec.start_m:g} m is beyond the end of line "

@@ -115,7 +115,7 @@ class SeismicTrigger(Trigger):
 
     name = "seismic"
 
-    def check(self, case, spec):
+    def check(self, case, section, spec):
         """The accelerogram exists and :func:`read_accelerogram` (the run's parser) reads it,
         so that what check accepts, run reads."""
         path = case.path_of(spec.accelerogram)
@@ -130,12 +130,12 @@ class SeismicTrigger(Trigger):
                      "separators , ; or blanks")]
         return []
 
-    def install(self, case, spec, sim, start_time, installed):
+    def install(self, case, section, spec, sim, start_time, installed):
         load = SeismicLoad.from_case(case, start_time=start_time)
         sim.add_load(load)
         return load
 
-    def end_time(self, case, spec):
+    def end_time(self, case, section, spec):
         rows = read_accelerogram(case.path_of(spec.accelerogram))  # check's parser
         return spec.start_s + float(rows[-1, 0])
 

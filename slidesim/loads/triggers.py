@@ -57,30 +57,33 @@ def active(case) -> list[tuple[Trigger, Any]]:
     return found
 
 
-def install(case, sim, start_time: float) -> InstalledTriggers:
-    """Install every trigger ``case`` uses on ``sim``, time origin ``start_time`` (s)."""
+def install(case, section, sim, start_time: float) -> InstalledTriggers:
+    """Install every trigger ``case`` uses on ``sim``, time origin ``start_time`` (s);
+    ``section``: the case's cross-section (m)."""
     installed = InstalledTriggers()
     for trigger, spec in active(case):
-        obj = trigger.install(case, spec, sim, start_time, installed)
+        obj = trigger.install(case, section, spec, sim, start_time, installed)
         installed.objects[trigger.name] = obj
         installed.masks.append(partial(trigger.output_masks, obj))
     return installed
 
 
-def check(case) -> list[tuple[str, str, str]]:
-    """(path, message, fix) of every problem the triggers ``case`` uses find in it
+def check(case, section) -> list[tuple[str, str, str]]:
+    """(path, message, fix) of every problem the triggers ``case`` uses find in it and its
+    cross-section ``section`` (None: the section failed its own checks)
     (:meth:`~slidesim.loads.base.Trigger.check`), in registry order."""
     problems = []
     for trigger, spec in active(case):
-        problems.extend(trigger.check(case, spec))
+        problems.extend(trigger.check(case, section, spec))
     return problems
 
 
-def end_time(case) -> float:
-    """Time (s since the relaxed state) when every trigger of ``case`` has finished (0: none)."""
+def end_time(case, section) -> float:
+    """Time (s since the relaxed state) when every trigger of ``case`` has finished (0: none);
+    ``section``: the case's cross-section (m)."""
     end = 0.0
     for trigger, spec in active(case):
-        end = max(end, trigger.end_time(case, spec))
+        end = max(end, trigger.end_time(case, section, spec))
     return end
 
 

@@ -222,10 +222,11 @@ class WaterTable:
         self.switched_off = np.zeros(0, bool)
 
     @classmethod
-    def from_case(cls, case, start_time: float = 0.0) -> "WaterTable":
-        """From a loaded :class:`slidesim.case.Case` with ``triggers.water_table``.
+    def from_case(cls, case, section, start_time: float = 0.0) -> "WaterTable":
+        """From a validated :class:`slidesim.case.Case` with ``triggers.water_table`` and its
+        cross-section ``section`` (the reference line's points, m).
 
-        ``start_time`` is the simulation time of the trigger start; the spec's ``start_s``
+        ``start_time`` is the simulation time of the trigger start (s); the spec's ``start_s``
         delay is added to it.
         """
         spec = case.triggers.water_table
@@ -235,7 +236,7 @@ class WaterTable:
             geometry = PolylineTable(tuple(map(tuple, spec.polyline)))
         else:
             name = spec.reference_line(case.line_roles)
-            line = np.asarray(case.cross_section.line(name).points, float)
+            line = np.asarray(section.line(name).points, float)
             geometry = PlaneTable.parallel_to(line)
             if spec.form == "dip":
                 geometry = PlaneTable(geometry.anchor, spec.dip_deg)

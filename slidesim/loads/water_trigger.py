@@ -26,7 +26,7 @@ class WaterTableTrigger(Trigger):
         series="Disks carrying buoyancy (with buoyancy: area, the partly submerged ones "
                "included)."),)
 
-    def check(self, case, spec):
+    def check(self, case, section, spec):
         """The reference line (named, or the rupture surface), one form of the table, one rise."""
         wt, base, lines = spec, "triggers.water_table", case.line_roles
         problems = []
@@ -69,8 +69,8 @@ class WaterTableTrigger(Trigger):
                                  f"height {hs[-1]:g} m", "remove final_height_m"))
         return problems
 
-    def install(self, case, spec, sim, start_time, installed):
-        water = WaterTable.from_case(case, start_time=start_time)
+    def install(self, case, section, spec, sim, start_time, installed):
+        water = WaterTable.from_case(case, section, start_time=start_time)
         installed.water = water
         sim.add_load(water)
         return water
@@ -80,7 +80,7 @@ class WaterTableTrigger(Trigger):
         # off past D_c), as the output registry says
         return {"submerged": installed.active(sim)}
 
-    def end_time(self, case, spec):
+    def end_time(self, case, section, spec):
         if spec.schedule:
             return spec.start_s + spec.schedule[-1][0]
         return spec.start_s + spec.final_height_m / spec.rise_rate_m_s

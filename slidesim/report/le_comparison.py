@@ -68,8 +68,9 @@ def dem_comparison(geometry: SlabGeometry, strengths: Strengths, dem_solid_fract
     return out
 
 
-def scene_estimate(case, sim) -> tuple[float | None, str | None, tuple | None]:
-    """The estimate for the prepared scene ``sim`` of ``case``: (critical water height, m, or
+def scene_estimate(loaded, sim) -> tuple[float | None, str | None, tuple | None]:
+    """The estimate for the prepared scene ``sim`` of a loaded case (a
+    :class:`~slidesim.case.LoadedCase`): (critical water height, m, or
     None; why it is missing, or None; the inputs :func:`le_comparison` reuses, (SlabGeometry,
     Strengths, (DEM solid fraction, packing fraction)), or None). No estimate without a water
     table; a section outside the model's scope gives its reason ("not applicable: ...")
@@ -78,10 +79,11 @@ def scene_estimate(case, sim) -> tuple[float | None, str | None, tuple | None]:
     le = None
     le_error = None
     le_inputs = None
+    case, section = loaded.case, loaded.section
     try:
         if case.triggers.water_table is not None:
-            le_inputs = (SlabGeometry.from_case(case), Strengths.from_case(case),
-                         solid_fraction(sim, case))
+            le_inputs = (SlabGeometry.from_case(case, section), Strengths.from_case(case),
+                         solid_fraction(sim, section))
             le_result = critical_water_height(*le_inputs[:2])
             le = None if le_result.height is None else float(le_result.height)
             if le is None:
@@ -94,12 +96,12 @@ def scene_estimate(case, sim) -> tuple[float | None, str | None, tuple | None]:
     return le, le_error, le_inputs
 
 
-def solid_fraction(sim, case) -> tuple[float, float]:
-    """ν of the prepared slab: disk area over the area of the section's domains, and the
-    packing's own (:func:`slidesim.scene.relax.packing_solid_fraction`)."""
+def solid_fraction(sim, section) -> tuple[float, float]:
+    """ν of the prepared slab: disk area over the area of the cross-section's domains, and
+    the packing's own (:func:`slidesim.scene.relax.packing_solid_fraction`)."""
     from slidesim.scene.relax import packing_solid_fraction
 
-    area = sum(float(d.polygon.area) for d in case.cross_section.domains)
+    area = sum(float(d.polygon.area) for d in section.domains)
     filled = float(np.sum(np.pi * sim.disks.r ** 2) / area) if area > 0 else float("nan")
     return filled, packing_solid_fraction(sim.disks.x, sim.disks.r)
 

@@ -62,13 +62,13 @@ class NotApplicable(InputError):
     parallel to it): the estimate would be for another slope, so none is given."""
 
 
-def check_applicable(case, rupture: str) -> None:
+def check_applicable(case, section, rupture: str) -> None:
     """Raise :class:`NotApplicable`, naming what differs and the way out, unless SR
-    (``rupture``) is planar and the case's water table (if any) is straight, parallel to SR
-    and measured from it."""
+    (``rupture``, a line of the case's cross-section ``section``) is planar and the case's
+    water table (if any) is straight, parallel to SR and measured from it."""
     from slidesim.loads.water_table import PlaneTable
 
-    sr = np.asarray(case.cross_section.line(rupture).points, float)
+    sr = np.asarray(section.line(rupture).points, float)
     chord = PlaneTable.parallel_to(sr).dip_deg
     for k, (a, b) in enumerate(zip(sr[:-1], sr[1:])):
         dip = PlaneTable.parallel_to(np.array([a, b])).dip_deg
@@ -138,19 +138,19 @@ class SlabGeometry:
         return self.density * self.solid_fraction * G
 
     @classmethod
-    def from_case(cls, case, solid_fraction: float = SOLID_FRACTION, rupture: str | None = None,
-                  buttress: str | None = None) -> "SlabGeometry":
+    def from_case(cls, case, section, solid_fraction: float = SOLID_FRACTION,
+                  rupture: str | None = None, buttress: str | None = None) -> "SlabGeometry":
         """Read SR (role rupture_surface), BF (role buttress), the domains' total thickness
-        normal to SR and their area-weighted density from a loaded Case; raises
-        :class:`NotApplicable` outside the model's geometry (:func:`check_applicable`)."""
+        normal to SR and their area-weighted density from a validated Case and its
+        cross-section ``section`` (m); raises :class:`NotApplicable` outside the model's
+        geometry (:func:`check_applicable`)."""
         roles = case.line_roles
         rupture = rupture or next((n for n, r in roles.items() if r == "rupture_surface"), None)
         if rupture is None:
             raise InputError("limit equilibrium: the case has no line with role rupture_surface")
         if buttress is None:
             buttress = next((n for n, r in roles.items() if r == "buttress"), None)
-        check_applicable(case, rupture)
-        section = case.cross_section
+        check_applicable(case, section, rupture)
         sr = np.asarray(section.line(rupture).points, float)
         a, b = sr[0], sr[-1]
         if b[1] > a[1]:

@@ -63,7 +63,8 @@ def run_case(case, out_dir, resume: bool = False, until: float | None = None, vt
              overwrite: bool = False, figures: bool = True) -> RunResult:
     """``slidesim run``: prepare (cached) → triggers → simulate to equilibrium → outputs.
 
-    ``case``: a :class:`~slidesim.case.Case` or a path to a case file. Before any work the
+    ``case``: a :class:`~slidesim.case.LoadedCase` (:func:`~slidesim.case.load_case`) or a
+    path to a case file. Before any work the
     output folder is claimed (writable, locked, no other run in it unless ``overwrite``) and,
     with ``resume``, its checkpoint is checked against the case. ``scene_from_case`` is looked
     up in this package when called (a test may replace it). Raises
@@ -72,17 +73,17 @@ def run_case(case, out_dir, resume: bool = False, until: float | None = None, vt
     it) and :class:`SolverDivergedError` when the solver diverges. ``figures=False`` skips the
     PNG figures (``slidesim ensemble --no-figures``).
     """
-    from slidesim.case import case_cache_key, load_case
+    from slidesim.case import LoadedCase, case_cache_key, load_case
     from slidesim.io.folders import claim_run_folder
 
-    if not hasattr(case, "triggers"):
-        case = load_case(case)
+    loaded = case if isinstance(case, LoadedCase) else load_case(case)
     with claim_run_folder(out_dir, resume=resume, overwrite=overwrite) as out:
-        identity = case_identity(case)
-        expected = {"scene": f"{case_cache_key(case, 'relaxed')}:{identity}", "case": identity}
+        identity = case_identity(loaded.case)
+        expected = {"scene": f"{case_cache_key(loaded, 'relaxed')}:{identity}",
+                    "case": identity}
         # refuse a missing or foreign checkpoint before preparing
         early = checkpoint.read(out / CHECKPOINT_NAME, expected) if resume else None
-        scene = scene_from_case(case, cache_dir=cache_dir, progress=progress,
+        scene = scene_from_case(loaded, cache_dir=cache_dir, progress=progress,
                                 checkpoint_every=checkpoint_every)
         saved = None
         if resume:

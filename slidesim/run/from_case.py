@@ -12,20 +12,23 @@ import warnings
 import numpy as np
 
 from slidesim.case.cache_key import canonical_sha256
+from slidesim.case.loaded import LoadedCase
 from slidesim.errors import RelaxationFailedError
 from slidesim.run.scene import RunScene, RunSettings
 
 log = logging.getLogger("slidesim.run")
 
 
-def trigger_end_time(case) -> float:
-    """Time (s since the relaxed state) when every trigger of ``case`` has finished."""
+def trigger_end_time(loaded: LoadedCase) -> float:
+    """Time (s since the relaxed state) when every trigger of a loaded case has finished."""
     from slidesim.loads import triggers
 
-    return triggers.end_time(case)
+    return triggers.end_time(loaded.case, loaded.section)
 
 
-def settings_from_case(case, checkpoint_every: int | None = None) -> RunSettings:
+def settings_from_case(loaded: LoadedCase, checkpoint_every: int | None = None) -> RunSettings:
+    """The run settings of a loaded case (its ``run`` section, the triggers' end)."""
+    case = loaded.case
     run = case.run
     stop = run.stop
     return RunSettings(
@@ -33,13 +36,14 @@ def settings_from_case(case, checkpoint_every: int | None = None) -> RunSettings
         stop_kinetic_energy_j=stop.kinetic_energy_j if stop else None,
         stop_max_velocity_m_s=stop.max_velocity_m_s if stop else None,
         output_interval_s=run.output_interval_s,
-        trigger_end_s=trigger_end_time(case),
+        trigger_end_s=trigger_end_time(loaded),
         checkpoint_every=checkpoint_every or max(1, int(round(10.0 / case.solver.dt_s))),
     )
 
 
-def install_triggers(case, sim) -> dict:
-    """Add the case's line strengths and triggers to ``sim``; their time origin is ``sim.t``.
+def install_triggers(loaded: LoadedCase, sim) -> dict:
+    """Add a loaded case's line strengths and triggers to ``sim``; their time origin is
+    ``sim.t``.
 
     The triggers are those of the registry :data:`slidesim.loads.triggers.TRIGGERS` that the
     case uses, in its order. Returns {"water": the water-table load or None, "strengths":
@@ -51,8 +55,9 @@ def install_triggers(case, sim) -> dict:
     from slidesim.loads.line_strength import LineStrength
 
     start = sim.t
-    strengths = [strength.attach(sim) for strength in LineStrength.from_case(case, start_time=start)]
-    installed = triggers.install(case, sim, start)
+    strengths = [strength.attach(sim)
+                 for strength in LineStrength.from_case(loaded.case, start_time=start)]
+    installed = triggers.install(loaded.case, loaded.section, sim, start)
     return {"water": installed.water, "strengths": strengths, "hooks": installed.hooks,
             "masks": installed.masks, "triggers": installed.objects}
 
@@ -99,25 +104,26 @@ def case_identity(case) -> str:
     return canonical_sha256(case.model_dump(mode="json"))
 
 
-def scene_from_case(case, cache_dir=None, progress: bool = True,
+def scene_from_case(loaded: LoadedCase, cache_dir=None, progress: bool = True,
                     checkpoint_every: int | None = None) -> RunScene:
-    """Prepare (or load the cached) relaxed scene of ``case`` and install its triggers."""
+    """Prepare (or load the cached) relaxed scene of a loaded case and install its triggers."""
     from slidesim.scene.prepare import prepare
     from slidesim.scene.relax import RelaxationWarning
 
+    case = loaded.case
     allow_unrelaxed = bool(case.run.preparation.relaxation.allow_unrelaxed)
     start = time.perf_counter()
     with warnings.catch_warnings():
         if not allow_unrelaxed:  # not a warning but an error, raised below
             warnings.simplefilter("ignore", RelaxationWarning)
-        prepared = prepare(case, cache_dir=cache_dir,
+        prepared = prepare(loaded, cache_dir=cache_dir,
                            progress=None if not progress else _prep_progress)
     prep_wall = time.perf_counter() - start
     if not prepared.relaxation.reached and not allow_unrelaxed:
         raise RelaxationFailedError(relaxation_failure(prepared.relaxation))
     sim = prepared.sim
     sim.time_step_control = time_step_control(case)
-    triggers = install_triggers(case, sim)
+    triggers = install_triggers(loaded, sim)
     water = triggers["water"]
     pore_pressure = None
     if water is not None:
@@ -130,14 +136,13 @@ def scene_from_case(case, cache_dir=None, progress: bool = True,
 
     from slidesim.report.le_comparison import scene_estimate  # shapely, scipy: when run
 
-    le, le_error, le_inputs = scene_estimate(case, sim)
+    le, le_error, le_inputs = scene_estimate(loaded, sim)
     resolved_lines = case.resolved_lines()
-    cs = case.cross_section
-    lines = {name: (role, np.asarray(cs.line(name).points, float))
+    lines = {name: (role, np.asarray(loaded.section.line(name).points, float))
              for name, role in case.line_roles.items()}
     case_hash = case_identity(case)
     scene = RunScene(
-        sim=sim, settings=settings_from_case(case, checkpoint_every), lines=lines,
+        sim=sim, settings=settings_from_case(loaded, checkpoint_every), lines=lines,
         domain_names=list(case.domain_materials), water=water, pore_pressure=pore_pressure,
         masks=_output_masks(triggers["masks"], _weakened_function(sim)),
         hooks=list(triggers["hooks"]),

@@ -58,14 +58,14 @@ def interactions(case) -> dict[tuple[str, str], Interaction]:
     return out
 
 
-def build_simulation(case, packing, dt: float | None = None) -> Simulation:
-    """The simulation of ``case`` holding the disks of ``packing`` (no bonds yet).
+def build_simulation(case, section, packing, dt: float | None = None) -> Simulation:
+    """The simulation of ``case`` and its cross-section ``section`` (the lines' polylines, m)
+    holding the disks of ``packing`` (no bonds yet).
 
     ``packing.domain_names`` must be the section's domains in section order (as
     :func:`slidesim.scene.deposition.deposit` returns them). ``dt`` overrides ``solver.dt_s``
     (s); by default the case's Δt.
     """
-    section = case.cross_section
     names = list(case.domain_materials)
     if list(packing.domain_names) != names:
         raise ValueError(f"packing domains {list(packing.domain_names)} differ from the case's "

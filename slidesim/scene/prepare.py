@@ -38,7 +38,7 @@ from typing import Callable
 import numpy as np
 
 from slidesim import __version__
-from slidesim.case import case_cache_key
+from slidesim.case import LoadedCase, case_cache_key
 from slidesim.io.atomic import atomic_path
 from slidesim.io.folders import require_writable, waiting_lock
 from slidesim.scene.build import build_simulation
@@ -108,9 +108,11 @@ def deposition_seed(case) -> int:
     return int(case.run.seed if seed is None else seed)
 
 
-def deposit_case(case) -> Packing:
-    """The geometric deposit of every domain of ``case`` (its grains and seed)."""
-    return deposit(case.cross_section, size_distributions(case), seed=deposition_seed(case))
+def deposit_case(loaded: LoadedCase) -> Packing:
+    """The geometric deposit of every domain of a loaded case's section (its grains and
+    seed)."""
+    case = loaded.case
+    return deposit(loaded.section, size_distributions(case), seed=deposition_seed(case))
 
 
 def packing_of(sim, domain_names) -> Packing:
@@ -175,8 +177,9 @@ def save_scene(path: Path, case, packing: Packing, sim, report: SlopeRelaxation,
             np.savez(f, **arrays)
 
 
-def load_scene(path: Path, case, key: str):
-    """(sim, packing, report) from a cache file, or None if it is absent, stale or unreadable."""
+def load_scene(path: Path, loaded: LoadedCase, key: str):
+    """(sim, packing, report) of ``loaded`` from a cache file, or None if it is absent, stale
+    or unreadable."""
     path = Path(path)
     if not path.is_file():
         return None
@@ -199,7 +202,7 @@ def load_scene(path: Path, case, key: str):
         return None
     try:
         report = SlopeRelaxation.from_dict(meta["relaxation"])
-        sim = build_simulation(case, packing)
+        sim = build_simulation(loaded.case, loaded.section, packing)
         if len(state["disks.r"]) != sim.disks.n:
             raise ValueError("the number of disks differs from the packing's")
         sim.load_state_dict(state)
@@ -210,28 +213,29 @@ def load_scene(path: Path, case, key: str):
 
 
 # ------------------------------------------------------------------------------ prepare
-def _load_timed(path: Path | None, case, key: str, timings: dict):
+def _load_timed(path: Path | None, loaded: LoadedCase, key: str, timings: dict):
     if path is None:
         return None
     t = time.perf_counter()
-    loaded = load_scene(path, case, key)
-    if loaded is not None:
+    cached = load_scene(path, loaded, key)
+    if cached is not None:
         timings["load"] = time.perf_counter() - t
         log.debug("scene cache hit: %s (read in %.2f s)", path, timings["load"])
-    return loaded
+    return cached
 
 
-def _build(case, path: Path | None, key: str, notify: Progress, timings: dict,
+def _build(loaded: LoadedCase, path: Path | None, key: str, notify: Progress, timings: dict,
            raise_if_not_relaxed: bool, equilibrate: bool):
     """Deposit, build, relax and bond the scene (and cache it at ``path``)."""
     log.debug("scene cache miss: %s; building the scene", path if path else "no cache")
+    case = loaded.case
     t = time.perf_counter()
     notify("deposit", {})
-    packing = deposit_case(case)
+    packing = deposit_case(loaded)
     timings["deposit"] = time.perf_counter() - t
     notify("build", {"n_disks": packing.n})
     t = time.perf_counter()
-    sim = build_simulation(case, packing)
+    sim = build_simulation(case, loaded.section, packing)
     timings["build"] = time.perf_counter() - t
     t = time.perf_counter()
     report = relax_slope(sim, RelaxationCriterion.from_case(case), progress=notify,
@@ -248,10 +252,12 @@ def _build(case, path: Path | None, key: str, notify: Progress, timings: dict,
     return sim, packing, report
 
 
-def prepare(case, cache_dir: str | Path | None = None, progress: Progress | None = None,
-            out_dir: str | Path | None = None, use_cache: bool = True,
-            raise_if_not_relaxed: bool = False, equilibrate: bool = True) -> PreparedScene:
-    """Deposit, build, relax and bond the scene of ``case``, or load it from the cache.
+def prepare(loaded: LoadedCase, cache_dir: str | Path | None = None,
+            progress: Progress | None = None, out_dir: str | Path | None = None,
+            use_cache: bool = True, raise_if_not_relaxed: bool = False,
+            equilibrate: bool = True) -> PreparedScene:
+    """Deposit, build, relax and bond the scene of a loaded case
+    (:func:`slidesim.case.load_case`), or load it from the cache.
 
     ``cache_dir``: folder of the cache files (default ``<case dir>/.slidesim-cache``);
     ``use_cache=False`` neither reads nor writes it. ``progress(stage, info)`` reports each stage
@@ -268,14 +274,14 @@ def prepare(case, cache_dir: str | Path | None = None, progress: Progress | None
     """
     start = time.perf_counter()
     notify = progress or (lambda stage, info: None)
-    key = case_cache_key(case, "relaxed")
+    key = case_cache_key(loaded, "relaxed")
     path = None
     if use_cache:
-        path = Path(cache_dir) if cache_dir is not None else default_cache_dir(case)
+        path = Path(cache_dir) if cache_dir is not None else default_cache_dir(loaded.case)
         path = path / (f"{key}.npz" if equilibrate else f"{key}-unequilibrated.npz")
     timings: dict[str, float] = {}
-    loaded = _load_timed(path, case, key, timings)
-    if loaded is None and path is not None:
+    cached = _load_timed(path, loaded, key, timings)
+    if cached is None and path is not None:
         # about to build: the cache must take the result, and one builder at a time
         require_writable(path.parent, "the scene cache folder",
                          "choose a writable one with --cache-dir (or run `slidesim prepare` "
@@ -283,14 +289,14 @@ def prepare(case, cache_dir: str | Path | None = None, progress: Progress | None
         with waiting_lock(path.with_name(path.name + ".lock"),
                           lambda: notify("cache", {"path": str(path), "hit": False,
                                                    "waiting": True})):
-            loaded = _load_timed(path, case, key, timings)  # built meanwhile by the holder?
-            if loaded is None:
-                built = _build(case, path, key, notify, timings, raise_if_not_relaxed,
+            cached = _load_timed(path, loaded, key, timings)  # built meanwhile by the holder?
+            if cached is None:
+                built = _build(loaded, path, key, notify, timings, raise_if_not_relaxed,
                                equilibrate)
-    elif loaded is None:
-        built = _build(case, None, key, notify, timings, raise_if_not_relaxed, equilibrate)
-    if loaded is not None:
-        sim, packing, report = loaded
+    elif cached is None:
+        built = _build(loaded, None, key, notify, timings, raise_if_not_relaxed, equilibrate)
+    if cached is not None:
+        sim, packing, report = cached
         notify("cache", {"path": str(path), "hit": True})
         if not report.reached:
             message = f"cached scene {path.name} is NOT relaxed: {report.summary()}"
@@ -304,20 +310,20 @@ def prepare(case, cache_dir: str | Path | None = None, progress: Progress | None
     scene = PreparedScene(sim, packing, report, key, path, from_cache, timings,
                           bond_counts(sim))
     if out_dir is not None:
-        scene.figures = write_figures(scene, case, out_dir)
+        scene.figures = write_figures(scene, loaded.section, out_dir)
     timings["total"] = time.perf_counter() - start
     log.debug("preparation timings: %s", ", ".join(f"{k} {v:.2f} s" for k, v in timings.items()))
     notify("done", scene.summary())
     return scene
 
 
-def write_figures(scene: PreparedScene, case, out_dir: str | Path,
+def write_figures(scene: PreparedScene, section, out_dir: str | Path,
                   prefix: str = "") -> list[Path]:
-    """``<prefix>section.png``, ``<prefix>relaxed.png`` and ``<prefix>relaxed_detail.png``."""
+    """``<prefix>section.png``, ``<prefix>relaxed.png`` and ``<prefix>relaxed_detail.png`` of
+    ``scene``, prepared in the cross-section ``section``."""
     from slidesim.io.section_figures import plot_packing, plot_section
 
     out_dir = Path(out_dir)
-    section = case.cross_section
     relaxed = scene.relaxed_packing()
     rep = scene.relaxation.final
     # per-layer solid fraction of the relaxed packing (legend of plot_packing)

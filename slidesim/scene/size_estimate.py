@@ -67,13 +67,14 @@ def _duration(s: float) -> str:
     return f"{s:.2g} s" if s < 120 else f"{s / 60:.2g} min" if s < 7200 else f"{s / 3600:.2g} h"
 
 
-def estimate(case) -> SizeEstimate:
-    """The size of a validated case (its section loaded: ``case.cross_section``)."""
+def estimate(case, section) -> SizeEstimate:
+    """The size of a validated case whose cross-section ``section`` is loaded (its domains'
+    areas, m²)."""
     from slidesim.scene.sizes import size_distributions
 
     dists = size_distributions(case)
     n = 0.0
-    for dom in case.cross_section.domains:
+    for dom in section.domains:
         n += SOLID_FRACTION * dom.polygon.area / dists[dom.name].mean_area_by_number()
     n_disks = int(math.ceil(n))
     run = case.run

@@ -41,7 +41,7 @@ def _parse(data: dict, base_dir: Path = JIU):
 # ---------------------------------------------------------------------------- bundled cases
 @pytest.mark.parametrize("path", BUNDLED, ids=lambda p: p.stem)
 def test_bundled_case_loads_and_resolves(path):
-    case = load_case(path)
+    case = load_case(path).case
     assert case.source_text == path.read_text()
     assert list(case.line_roles) == ["SR", "BF", "SS", "HS"]
     assert case.line_roles["SR"] == "rupture_surface"
@@ -53,12 +53,12 @@ def test_bundled_case_loads_and_resolves(path):
     assert resolved["lines"]["HS"]["role"] == "wall"
     assert resolved["run"]["preparation"]["deposition"]["seed"] is not None
     # The resolved case is itself a valid case (round trip).
-    again = _parse(copy.deepcopy(resolved))
+    again = _parse(copy.deepcopy(resolved)).case
     assert again.resolved() == resolved
 
 
 def test_bundled_strengths_follow_tables_5_1_and_5_2():
-    case = load_case(JIU / "full.yaml")
+    case = load_case(JIU / "full.yaml").case
     for mat in case.materials.values():
         assert (mat.mu_s, mat.mu_r, mat.sigma_a_n_m) == (0.3, 0.1, 1.0e5)
         assert (mat.grains.d_min_m, mat.grains.d_max_m) == (1.0, 4.0)
@@ -91,17 +91,17 @@ def test_disk_count_estimates():
     assert 75_000 < area < 76_500  # ≈ 1500 m × 50 m
     counts = {}
     for path in BUNDLED:
-        g = load_case(path).materials["L1"].grains
+        g = load_case(path).case.materials["L1"].grains
         counts[path.stem] = area * 0.84 / (math.pi / 4 * g.d_min_m * g.d_max_m)
     assert 19_000 < counts["full"] < 21_500
     assert counts["quick"] <= 2_500
     # Every quick disk fits in a 10 m layer.
-    assert load_case(JIU / "quick.yaml").materials["L1"].grains.d_max_m < 10.0
+    assert load_case(JIU / "quick.yaml").case.materials["L1"].grains.d_max_m < 10.0
 
 
 def test_bundled_dt_passes_criterion():
     for path in BUNDLED:
-        case = load_case(path)
+        case = load_case(path).case
         dt_max, r_min, _ = max_time_step(case)
         assert case.solver.dt_s <= dt_max
         assert dt_max == pytest.approx(0.05 * math.sqrt(r_min / 9.81))
@@ -342,7 +342,7 @@ def test_cache_key_follows_the_section_content_not_its_path(tmp_path):
 def test_relaxation_time_step_is_checked_and_keys_the_cache():
     data = load_yaml((JIU / "quick.yaml").read_text())
     base = parse_case(copy.deepcopy(data), JIU)
-    dt_max, _, _ = max_time_step(base)
+    dt_max, _, _ = max_time_step(base.case)
     data["run"]["preparation"]["relaxation"]["dt_s"] = 2 * dt_max
     with pytest.raises(CaseError) as err:
         parse_case(copy.deepcopy(data), JIU)

@@ -51,9 +51,9 @@ def test_the_resolved_case_and_the_load_read_the_same_reference_line(tmp_path):
     data = load_yaml(path.read_text())
     data["triggers"]["water_table"] = {"schedule": [[0, 0], [10, 3]]}
     shutil.copy(path.parent / "section.geojson", tmp_path / "section.geojson")
-    case = parse_case(data, base_dir=tmp_path)
-    resolved = case.resolved()["triggers"]["water_table"]
+    loaded = parse_case(data, base_dir=tmp_path)
+    resolved = loaded.case.resolved()["triggers"]["water_table"]
     assert resolved["line"] == "SR" and resolved["final_height_m"] == 3
-    table = WaterTable.from_case(case)
-    sr = np.asarray(case.cross_section.line("SR").points, float)
+    table = WaterTable.from_case(loaded.case, loaded.section)
+    sr = np.asarray(loaded.section.line("SR").points, float)
     assert table.geometry == PlaneTable.parallel_to(sr)

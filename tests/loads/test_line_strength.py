@@ -62,7 +62,7 @@ def test_other_lines_untouched_and_from_case():
     LineStrength("BF", residual_mu_s=0.01, mu_c=0.0).attach(sim)
     sim.step()
     assert sim.contacts.mu_s == pytest.approx([0.5])
-    case = load_case("cases/jiufengershan/quick.yaml")
+    case = load_case("cases/jiufengershan/quick.yaml").case
     by_name = {s.line: s for s in LineStrength.from_case(case)}
     assert by_name["SR"].mu_c == 0.0 and by_name["SR"].d_c == 5.0
     assert by_name["BF"].residual_mu_s == pytest.approx(0.5008) and by_name["BF"].mu_c is None

@@ -26,9 +26,10 @@ def test_the_registry_holds_the_case_triggers_in_installation_order():
 
 
 def test_end_time_and_longest_step_come_from_the_active_triggers():
-    case = load_case(TINY_CASE)
+    loaded = load_case(TINY_CASE)
+    case = loaded.case
     assert [t.name for t, _ in triggers.active(case)] == ["water_table"]
-    assert triggers.end_time(case) == pytest.approx(2.0 / 4.0)  # final height / rise rate
+    assert triggers.end_time(case, loaded.section) == pytest.approx(2.0 / 4.0)  # height / rate
     assert triggers.longest_step(case, 1e-3, 2e-2) == 2e-2      # the water table sets no bound
 
 
@@ -43,8 +44,8 @@ def test_a_registered_trigger_checks_its_spec_with_the_rest_of_the_case(monkeypa
         def spec(self, case):
             return SimpleNamespace(line="NOPE")
 
-        def check(self, case, spec):
-            assert case.cross_section is not None and "SR" in case.line_roles
+        def check(self, case, section, spec):
+            assert section is not None and "SR" in case.line_roles
             return [("triggers.picky.line", f"unknown line {spec.line!r}", "use SR")]
 
     monkeypatch.setitem(triggers.TRIGGERS, "picky", Picky())
@@ -86,7 +87,7 @@ class DummyTrigger(Trigger):
     def spec(self, case):
         return SimpleNamespace(force_n=(1.0, 0.0), end_s=0.8)
 
-    def install(self, case, spec, sim, start_time, installed):
+    def install(self, case, section, spec, sim, start_time, installed):
         load = Push(spec.force_n)
         sim.add_load(load)
         self.loads.append(load)
@@ -97,7 +98,7 @@ class DummyTrigger(Trigger):
         installed.hooks.append(hook)
         return load
 
-    def end_time(self, case, spec):
+    def end_time(self, case, section, spec):
         return spec.end_s
 
     def longest_step(self, case, spec):
@@ -115,14 +116,15 @@ def test_a_registered_trigger_is_installed_and_run_by_the_same_loop(tmp_path, mo
 
     dummy = DummyTrigger()
     monkeypatch.setitem(triggers.TRIGGERS, dummy.name, dummy)
-    case = load_case(TINY_CASE)
+    loaded = load_case(TINY_CASE)
+    case = loaded.case
     assert [t.name for t, _ in triggers.active(case)] == ["water_table", "dummy"]
-    assert settings_from_case(case).trigger_end_s == pytest.approx(0.8)  # later than the water's
+    assert settings_from_case(loaded).trigger_end_s == pytest.approx(0.8)  # after the water's
     case.solver.adaptive = SimpleNamespace(dt_max_s=2e-2, displacement_fraction=0.05)
     assert time_step_control(case).dt_max == pytest.approx(7e-3)
     case.solver.adaptive = None
 
-    result = run_case(case, tmp_path / "out", until=0.1, vtk=False, progress=False,
+    result = run_case(loaded, tmp_path / "out", until=0.1, vtk=False, progress=False,
                       figures=False, cache_dir=tmp_path / "cache")
     assert result.status == "until"
 

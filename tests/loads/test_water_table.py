@@ -112,13 +112,13 @@ def test_polyline_table_force_is_normal_to_the_local_segment():
 
 
 def test_line_forces_and_from_case():
-    case = load_case("cases/jiufengershan/quick.yaml")
-    water = WaterTable.from_case(case)
+    loaded = load_case("cases/jiufengershan/quick.yaml")
+    water = WaterTable.from_case(loaded.case, loaded.section)
     assert water.geometry.dip_deg == pytest.approx(21.0, abs=1e-3)
     assert water.level(20.0) == pytest.approx(10.0) and water.level(1e3) == 40.0
     sim = Simulation(dt=1e-3)
     sim.add_domain("d")
-    sim.add_line("SR", case.cross_section.line("SR").points)
+    sim.add_line("SR", loaded.section.line("SR").points)
     sim.add_disks("d", x=[(700.0, 537.4 - 0.38386 * 700 + 3.0)], r=1.0)
     sim.mark_reference()
     sim.t = 20.0

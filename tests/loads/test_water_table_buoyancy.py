@@ -193,16 +193,17 @@ def test_the_constructor_refuses_an_unknown_mode():
 
 # ------------------------------------------------------------------------ the case key
 def test_case_key_loads_and_reaches_the_load(tmp_path):
-    assert WaterTable.from_case(load_case(JIU / "quick.yaml")).buoyancy == "centre"
+    quick = load_case(JIU / "quick.yaml")
+    assert WaterTable.from_case(quick.case, quick.section).buoyancy == "centre"
     text = (JIU / "quick.yaml").read_text().replace("    d_c_m: 5.0\n",
                                                     "    d_c_m: 5.0\n    buoyancy: area\n")
     assert "buoyancy: area" in text
     path = tmp_path / "quick_area.yaml"
     path.write_text(text.replace("file: section.geojson", f"file: {JIU / 'section.geojson'}"))
-    case = load_case(path)
-    assert case.triggers.water_table.buoyancy == "area"
-    assert case.resolved()["triggers"]["water_table"]["buoyancy"] == "area"
-    assert WaterTable.from_case(case).buoyancy == "area"
+    loaded = load_case(path)
+    assert loaded.case.triggers.water_table.buoyancy == "area"
+    assert loaded.case.resolved()["triggers"]["water_table"]["buoyancy"] == "area"
+    assert WaterTable.from_case(loaded.case, loaded.section).buoyancy == "area"
 
 
 def test_case_key_refuses_an_invalid_value():

@@ -17,17 +17,16 @@ from slidesim.yaml_input import load_yaml
 
 
 @pytest.fixture(scope="module")
-def case():
-    """quick.yaml with every cemented line cemented by the preparation (SR and BF at their
-    peak strengths; the bundled file leaves SR at its residual strength)."""
+def loaded():
+    """quick.yaml, loaded, with every cemented line cemented by the preparation (SR and BF at
+    their peak strengths; the bundled file leaves SR at its residual strength)."""
 
     from slidesim.case import parse_case
 
     path = Path("cases/jiufengershan/quick.yaml")
     data = load_yaml(path.read_text())
     data["run"]["preparation"]["relaxation"].pop("cement_lines_at_rest", None)
-    out = parse_case(data, base_dir=path.parent)
-    return out
+    return parse_case(data, base_dir=path.parent)
 
 
 def test_dry_infinite_slope():
@@ -49,13 +48,13 @@ def test_submerged_infinite_slope_uses_dem_buoyancy():
     assert fs == pytest.approx(expected)
 
 
-def test_geometry_and_strengths_from_case(case):
-    g = SlabGeometry.from_case(case)
+def test_geometry_and_strengths_from_case(loaded):
+    g = SlabGeometry.from_case(loaded.case, loaded.section)
     assert g.dip_deg == pytest.approx(21.0, abs=1e-3)
     assert g.length == pytest.approx(1499.6, abs=0.1)
     assert g.thickness == pytest.approx(50.0, abs=1e-6)
     assert g.buttress_deg == pytest.approx(61.6, abs=0.05)
-    s = Strengths.from_case(case)
+    s = Strengths.from_case(loaded.case)
     assert s.rupture.phi_deg == pytest.approx(16.7, abs=0.01)
     assert s.rupture.cohesion == pytest.approx(30e3, rel=1e-3)  # table 5.2 peak
     assert s.buttress.phi_deg == pytest.approx(35.0, abs=0.01)
@@ -63,8 +62,8 @@ def test_geometry_and_strengths_from_case(case):
     assert s.material == TABLE_5_1_MATERIAL
 
 
-def test_fs_decreases_with_water_and_is_one_at_the_critical_height(case):
-    g, s = SlabGeometry.from_case(case), Strengths.from_case(case)
+def test_fs_decreases_with_water_and_is_one_at_the_critical_height(loaded):
+    g, s = SlabGeometry.from_case(loaded.case, loaded.section), Strengths.from_case(loaded.case)
     fs = [factor_of_safety(h, g, s).factor_of_safety for h in np.linspace(0, 50, 11)]
     assert np.all(np.diff(fs) < 0)
     crit = critical_water_height(g, s)
@@ -99,7 +98,7 @@ def test_no_critical_height_when_always_stable():
     assert crit.height is None and crit.fs_max_height > 1 and "no critical" in str(crit)
 
 
-def test_dem_comparison_with_a_given_toe(case):
+def test_dem_comparison_with_a_given_toe(loaded):
     """A given toe capacity replaces the toe mechanisms: given the model's own dry toe
     capacity, the critical height is that of a constant toe; given more, failure needs more
     water; at the critical height SR + toe balance the driving force exactly."""
@@ -107,7 +106,7 @@ def test_dem_comparison_with_a_given_toe(case):
 
     from slidesim.report.le_comparison import dem_comparison
 
-    g, s = SlabGeometry.from_case(case), Strengths.from_case(case)
+    g, s = SlabGeometry.from_case(loaded.case, loaded.section), Strengths.from_case(loaded.case)
     base = dem_comparison(g, s, g.solid_fraction, None)
     assert base["critical_water_height_dem_toe_m"] is None
     assert base["critical_water_height_m"] == pytest.approx(
@@ -125,7 +124,7 @@ def test_dem_comparison_with_a_given_toe(case):
 
 
 def test_uncemented_rupture_surface_uses_its_residual_strength():
-    uncemented = load_case("cases/jiufengershan/quick.yaml")   # SR not cemented (residual)
+    uncemented = load_case("cases/jiufengershan/quick.yaml").case   # SR not cemented (residual)
     assert uncemented.run.preparation.relaxation.cement_lines_at_rest == ["BF"]
     sr = Strengths.from_case(uncemented).rupture
     assert sr.cohesion == 0.0 and sr.phi_deg == pytest.approx(16.7045, abs=1e-3)
@@ -133,7 +132,8 @@ def test_uncemented_rupture_surface_uses_its_residual_strength():
 
 
 def _quick(tmp_path, water=None, sr_points=None):
-    """quick.yaml with another water table or another SR trace (a copy of its section)."""
+    """quick.yaml, loaded, with another water table or another SR trace (a copy of its
+    section)."""
     import json
 
     from slidesim.case import parse_case
@@ -161,14 +161,15 @@ def test_estimate_refused_outside_a_planar_sr_and_a_parallel_table(tmp_path, wat
                                                                    words):
     from slidesim.report.limit_equilibrium import NotApplicable
 
-    case = _quick(tmp_path, water, sr_points)
+    loaded = _quick(tmp_path, water, sr_points)
     with pytest.raises(NotApplicable, match=words):
-        SlabGeometry.from_case(case)
+        SlabGeometry.from_case(loaded.case, loaded.section)
 
 
 def test_a_table_given_parallel_to_sr_is_accepted(tmp_path):
-    parallel = SlabGeometry.from_case(_quick(tmp_path, {"dip_deg": 21.0}))
-    assert parallel == SlabGeometry.from_case(_quick(tmp_path))
+    dipping, plain = _quick(tmp_path, {"dip_deg": 21.0}), _quick(tmp_path)
+    parallel = SlabGeometry.from_case(dipping.case, dipping.section)
+    assert parallel == SlabGeometry.from_case(plain.case, plain.section)
 
 
 def test_run_prints_why_the_estimate_is_missing():

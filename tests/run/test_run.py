@@ -165,7 +165,7 @@ def test_case_identity_ignores_comments_but_not_content():
     text = path.read_text()
 
     def identity(t):
-        return case_identity(parse_case(load_yaml(t), base_dir=path.parent, source_text=t))
+        return case_identity(parse_case(load_yaml(t), base_dir=path.parent, source_text=t).case)
 
     commented = "# a note added after the run started\n" + text.replace("\n", "  \n", 3)
     assert identity(commented) == identity(text)

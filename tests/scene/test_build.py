@@ -42,7 +42,7 @@ TINY = {
 
 
 def tiny_case(tmp_path=None, **changes):
-    """The tiny case, with ``changes`` = {"dotted.path": value} applied."""
+    """The tiny case, loaded, with ``changes`` = {"dotted.path": value} applied."""
     data = copy.deepcopy(TINY)
     for dotted, value in changes.items():
         node = data
@@ -55,9 +55,9 @@ def tiny_case(tmp_path=None, **changes):
 
 @pytest.fixture(scope="module")
 def built():
-    case = tiny_case()
-    packing = deposit_case(case)
-    return case, packing, build_simulation(case, packing)
+    loaded = tiny_case()
+    packing = deposit_case(loaded)
+    return loaded.case, packing, build_simulation(loaded.case, loaded.section, packing)
 
 
 def test_groups_lines_and_disks(built):
@@ -104,17 +104,17 @@ def test_interactions(built):
 
 
 def test_interaction_override():
-    case = tiny_case(interactions=[{"between": ["lower", "upper"], "sigma_a_n_m": 2.0e3,
-                                    "mu_s": 0.2}])
-    sim = build_simulation(case, deposit_case(case))
+    loaded = tiny_case(interactions=[{"between": ["lower", "upper"], "sigma_a_n_m": 2.0e3,
+                                      "mu_s": 0.2}])
+    sim = build_simulation(loaded.case, loaded.section, deposit_case(loaded))
     between = sim.table.get("upper", "lower")
     assert (between.mu_s, between.sigma_a) == (0.2, 2.0e3)
 
 
 def test_packing_must_match_the_case(built):
-    case, packing, _ = built
+    case, packing, sim = built
     from slidesim.scene.deposition import Packing
 
     wrong = Packing(packing.x, packing.r, packing.domain, ["upper", "lower"])
     with pytest.raises(ValueError, match="section order"):
-        build_simulation(case, wrong)
+        build_simulation(case, tiny_case().section, wrong)

@@ -150,9 +150,9 @@ def test_medium_slab_comes_to_rest_with_its_sweep_floor():
 
     from slidesim.case import load_case
 
-    case = load_case(Path(__file__).resolve().parents[2] / "cases/jiufengershan/medium.yaml")
-    assert case.solver.min_sweeps >= 40
-    scene = prepare(case, use_cache=False)
+    loaded = load_case(Path(__file__).resolve().parents[2] / "cases/jiufengershan/medium.yaml")
+    assert loaded.case.solver.min_sweeps >= 40
+    scene = prepare(loaded, use_cache=False)
     rel = scene.relaxation
     assert rel.equilibrate.reached
     assert rel.cemented_at_mu_s == {}

@@ -19,12 +19,12 @@ from test_build import tiny_case
 
 @pytest.fixture(scope="module")
 def case_and_packing():
-    case = tiny_case()
-    return case, deposit_case(case)
+    loaded = tiny_case()
+    return loaded.case, loaded.section, deposit_case(loaded)
 
 
 def test_criterion_from_case(case_and_packing):
-    case, _ = case_and_packing
+    case, _, _ = case_and_packing
     c = RelaxationCriterion.from_case(case)
     assert (c.max_velocity, c.kinetic_energy_ratio, c.max_time) == (0.01, 1e-4, 6.0)
     with pytest.raises(ValueError, match="window"):
@@ -32,8 +32,8 @@ def test_criterion_from_case(case_and_packing):
 
 
 def test_relax_reaches_the_criterion(case_and_packing):
-    case, packing = case_and_packing
-    sim = build_simulation(case, packing)
+    case, section, packing = case_and_packing
+    sim = build_simulation(case, section, packing)
     criterion = RelaxationCriterion.from_case(case)
     seen = []
     report = relax(sim, criterion, progress=seen.append, progress_every=20)
@@ -60,8 +60,8 @@ def test_relax_reaches_the_criterion(case_and_packing):
 
 
 def test_not_reached_is_loud(case_and_packing):
-    case, packing = case_and_packing
-    sim = build_simulation(case, packing)
+    case, section, packing = case_and_packing
+    sim = build_simulation(case, section, packing)
     short = RelaxationCriterion(max_velocity=0.01, kinetic_energy_ratio=1e-4, max_time=0.1)
     with pytest.warns(RelaxationWarning, match="NOT"):
         report = relax(sim, short)
@@ -69,14 +69,14 @@ def test_not_reached_is_loud(case_and_packing):
     assert "max_time 0.1 s reached" in report.reason
     assert report.steps == 25
     assert "NOT RELAXED" in report.summary()
-    sim = build_simulation(case, packing)
+    sim = build_simulation(case, section, packing)
     with pytest.raises(RelaxationNotReachedError, match="max_time_s"):
         relax(sim, short, raise_if_not_reached=True)
 
 
 def test_relax_slope_bonds_within_domains_only(case_and_packing):
-    case, packing = case_and_packing
-    sim = build_simulation(case, packing)
+    case, section, packing = case_and_packing
+    sim = build_simulation(case, section, packing)
     stages = []
     with warnings.catch_warnings():
         warnings.simplefilter("error", RelaxationWarning)
@@ -113,8 +113,8 @@ def test_solid_fraction_of_a_square_lattice():
 
 
 def test_relaxation_time_step_is_restored(case_and_packing):
-    case, packing = case_and_packing
-    sim = build_simulation(case, packing)
+    case, section, packing = case_and_packing
+    sim = build_simulation(case, section, packing)
     result = relax_slope(sim, RelaxationCriterion.from_case(case), dt=2 * sim.dt)
     assert result.reached and sim.dt == case.solver.dt_s
     assert result.settle.steps * 2 * sim.dt == pytest.approx(result.settle.time_s)
@@ -123,8 +123,8 @@ def test_relaxation_time_step_is_restored(case_and_packing):
 
 
 def test_creep_method_cements_the_lines_at_rest(case_and_packing):
-    case, packing = case_and_packing
-    sim = build_simulation(case, packing)
+    case, section, packing = case_and_packing
+    sim = build_simulation(case, section, packing)
     seen = []
 
     def progress(stage, info):
@@ -167,8 +167,8 @@ def test_creep_ramp_that_stalls_cements_the_lines_at_the_hold_friction(case_and_
     and restored afterwards."""
     from slidesim.scene.relax import CREEP_RAMP_CAP, SETTLE_LINE_MU_S
 
-    case, packing = case_and_packing
-    sim = build_simulation(case, packing)
+    case, section, packing = case_and_packing
+    sim = build_simulation(case, section, packing)
     ramps = []
     with warnings.catch_warnings():
         warnings.simplefilter("error", RelaxationWarning)
@@ -229,8 +229,8 @@ def test_ramp_that_advances_slowly_or_settles_first_is_not_a_plateau():
 
 
 def test_creep_cements_only_the_listed_lines(case_and_packing):
-    case, packing = case_and_packing
-    sim = build_simulation(case, packing)
+    case, section, packing = case_and_packing
+    sim = build_simulation(case, section, packing)
     with warnings.catch_warnings():
         warnings.simplefilter("error", RelaxationWarning)
         result = relax_slope(sim, RelaxationCriterion.from_case(case), method="creep",
@@ -244,8 +244,8 @@ def test_creep_cements_only_the_listed_lines(case_and_packing):
 def test_create_bonds_keeps_the_warm_start(case_and_packing):
     from slidesim.scene.relax import create_bonds_warm
 
-    case, packing = case_and_packing
-    sim = build_simulation(case, packing)
+    case, section, packing = case_and_packing
+    sim = build_simulation(case, section, packing)
     sim.run(steps=60)
     impulses = dict(zip(sim.contacts.key.tolist(), sim.contacts.impulse.tolist()))
     created = create_bonds_warm(sim)
@@ -270,8 +270,8 @@ def test_creep_pre_settle_stopping_rule(case_and_packing, measure, expect_pre_se
     PRE_SETTLE_STOPPING and every later stage under the scene's own rule, which is restored."""
     from slidesim.scene.relax.creep import PRE_SETTLE_STOPPING
 
-    case, packing = case_and_packing
-    sim = build_simulation(case, packing)
+    case, section, packing = case_and_packing
+    sim = build_simulation(case, section, packing)
     own = dataclasses.replace(sim.solver, measure=measure, tolerance=1e-3, relative_tolerance=0.0)
     sim.solver = own
     seen = {}

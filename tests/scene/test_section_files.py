@@ -53,12 +53,12 @@ def test_qgis_layers_and_lines_in_two_files_make_a_valid_case(tmp_path):
     (tmp_path / "lines.geojson").write_text(json.dumps(_qgis_lines()))
     (tmp_path / "case.yaml").write_text(CASE.format(
         SECTION="{file: layers.geojson, lines_file: lines.geojson}", LINES=""))
-    case = load_case(tmp_path / "case.yaml")
-    cs = case.cross_section
+    loaded = load_case(tmp_path / "case.yaml")
+    cs = loaded.section
     assert cs.domain_names == ["L1", "L2"] and cs.line_names == ["SR", "BF", "HS"]
     assert cs.domain("L2").material == "clay"
     assert shapely.get_coordinates(cs.domain("L1").polygon).shape[1] == 2
-    assert any("Z coordinates dropped" in n for n in case.section_notes)
+    assert any("Z coordinates dropped" in n for n in loaded.case.section_notes)
     np.testing.assert_allclose(cs.line("SR").points, LINES["SR"][1])
 
 
@@ -87,7 +87,7 @@ def test_line_roles_may_come_from_the_case(tmp_path):
                        LINES="lines:\n  SR: {role: rupture_surface}\n  BF: {role: buttress}\n"
                              "  HS: {role: wall}\n")
     (tmp_path / "case.yaml").write_text(text)
-    case = load_case(tmp_path / "case.yaml")
+    case = load_case(tmp_path / "case.yaml").case
     assert case.line_roles == {"SR": "rupture_surface", "BF": "buttress", "HS": "wall"}
     (tmp_path / "case.yaml").write_text(text.replace("  HS: {role: wall}\n", ""))
     with pytest.raises(CaseError, match="line 'HS': add a 'role' property"):
