@@ -1,7 +1,8 @@
 """Cross-checks of `triggers`: each trigger the case uses checks its own spec against the rest of
 the case and its cross-section (the lines it names, the water table's form, the accelerogram
-read by the run's parser, the reach of the erosion window: :meth:`slidesim.loads.base.Trigger.check`),
-through the registry :data:`slidesim.loads.triggers.TRIGGERS`; this module names no trigger."""
+read by the run's parser, the reach of the erosion window:
+:meth:`slidesim.loads.base.Trigger.check`), through the registry
+:data:`slidesim.loads.triggers.TRIGGERS`; this module names no trigger."""
 
 from __future__ import annotations
 

@@ -1,5 +1,7 @@
-"""The whole case file (:class:`Case`): its sections, what validation learnt about the section,
-and the resolved views (lines, pairs, the case with every default filled in)."""
+"""The whole case file (:class:`Case`): its sections, what validation learnt about the section
+(its names, roles and notes; the geometry itself is the
+:class:`~slidesim.case.loaded.LoadedCase`'s), and the resolved views (lines, pairs, the case
+with every default filled in)."""
 
 from __future__ import annotations
 
