@@ -64,14 +64,13 @@ def run_case(case, out_dir, resume: bool = False, until: float | None = None, vt
     """``slidesim run``: prepare (cached) → triggers → simulate to equilibrium → outputs.
 
     ``case``: a :class:`~slidesim.case.LoadedCase` (:func:`~slidesim.case.load_case`) or a
-    path to a case file. Before any work the
-    output folder is claimed (writable, locked, no other run in it unless ``overwrite``) and,
-    with ``resume``, its checkpoint is checked against the case. ``scene_from_case`` is looked
-    up in this package when called (a test may replace it). Raises
-    :class:`~slidesim.case.CaseError` / :class:`InputError` on bad input,
-    :class:`RelaxationFailedError` when the preparation does not relax (unless the case allows
-    it) and :class:`SolverDivergedError` when the solver diverges. ``figures=False`` skips the
-    PNG figures (``slidesim ensemble --no-figures``).
+    path to a case file. Before any work the output folder is claimed (writable, locked, no
+    other run in it unless ``overwrite``) and, with ``resume``, its checkpoint is checked
+    against the case. ``scene_from_case`` is looked up in this package when called (a test
+    may replace it). Raises :class:`~slidesim.case.CaseError` / :class:`InputError` on bad
+    input, :class:`RelaxationFailedError` when the preparation does not relax (unless the case
+    allows it) and :class:`SolverDivergedError` when the solver diverges. ``figures=False``
+    skips the PNG figures (``slidesim ensemble --no-figures``).
     """
     from slidesim.case import LoadedCase, case_cache_key, load_case
     from slidesim.io.folders import claim_run_folder
