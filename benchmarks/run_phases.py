@@ -1,21 +1,23 @@
 """A whole case run with the CPU time of each step phase: where a run's time goes.
 
-``python benchmarks/run_phases.py CASE OUT CACHE_DIR`` runs CASE as ``slidesim run`` does (from
-the cached preparation in CACHE_DIR, no figures, no VTK) and prints one JSON object: the run's
-CPU time (s, ``time.process_time``) and the CPU seconds of each phase of
+``python benchmarks/run_phases.py CASE OUT CACHE_DIR [METHOD]`` runs CASE as ``slidesim run``
+does (from the cached preparation in CACHE_DIR, no figures, no VTK; with METHOD, the run's
+``solver.method`` replaced by it, the same prepared scene) and prints one JSON object: the
+run's CPU time (s, ``time.process_time``), its wall time and the CPU seconds of each phase of
 :func:`slidesim.step.step`. The rest of ``total_cpu_s`` is the run loop's own: the recorder,
 output masks, frames, checkpoints and result files. CPU, not wall, time: the figures stay
 comparable on a shared machine (the clock is replaced process-wide, so the run's own "wall"
 times in its summary are CPU times too).
 """
 
+import dataclasses
 import json
 import sys
 import time
 
 from slidesim import simulation
 from slidesim import step as phases
-from slidesim.run import run_case
+from slidesim import run
 
 TIMERS: dict[str, float] = {}
 _STEP = phases.step
@@ -26,16 +28,34 @@ def timed_step(sim, timers=None):
     return _STEP(sim, TIMERS)
 
 
-def main(case: str, out: str, cache_dir: str) -> dict:
+def with_method(method: str):
+    """Replace ``run.scene_from_case`` by one that sets the scene's solver method."""
+    build = run.scene_from_case
+
+    def scene_from_case(*args, **kwargs):
+        scene = build(*args, **kwargs)
+        scene.sim.solver = dataclasses.replace(scene.sim.solver, method=method)
+        return scene
+
+    run.scene_from_case = scene_from_case
+
+
+def main(case: str, out: str, cache_dir: str, method: str | None = None) -> dict:
+    wall_clock = time.perf_counter
+    wall_start = wall_clock()
     phases.time.perf_counter = time.process_time  # the phase timers read CPU time
     simulation.phases.step = timed_step
+    if method:
+        with_method(method)
     start = time.process_time()
-    run_case(case, out, cache_dir=cache_dir, vtk=False, progress=False, overwrite=True,
-             figures=False)
+    run.run_case(case, out, cache_dir=cache_dir, vtk=False, progress=False, overwrite=True,
+                 figures=False)
     total = time.process_time() - start
     ranked = sorted(TIMERS.items(), key=lambda kv: -kv[1])
-    return {"total_cpu_s": round(total, 2), **{name: round(s, 2) for name, s in ranked}}
+    return {"method": method or "case", "total_cpu_s": round(total, 2),
+            "wall_s": round(wall_clock() - wall_start, 2),
+            **{name: round(s, 2) for name, s in ranked}}
 
 
 if __name__ == "__main__":
-    print(json.dumps(main(*sys.argv[1:4])))
+    print(json.dumps(main(*sys.argv[1:5])))
