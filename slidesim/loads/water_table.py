@@ -315,6 +315,19 @@ class WaterTable:
         """U = ∫ p dl (N, per metre of slice) over the submerged part of a polyline at time t."""
         pts = np.asarray(points, float)
         h = self.level(t)
+        g = self.geometry
+        if isinstance(g, PlaneTable):  # p linear along each segment: no kinks, plain floats
+            # (a run records U of each line every step; numpy on a few points cost 10× this)
+            nx, ny = (float(c) for c in g.normal)
+            ax, ay = g.anchor
+            factor = self.gamma_w * math.cos(math.radians(g.dip_deg))
+            xy = pts.tolist()
+            z = [factor * (h - ((x - ax) * nx + (y - ay) * ny)) for x, y in xy]
+            total = 0.0
+            for k in range(len(xy) - 1):
+                length = math.hypot(xy[k + 1][0] - xy[k][0], xy[k + 1][1] - xy[k][1])
+                total += length * _positive_part_mean(z[k], z[k + 1])
+            return total
         total = 0.0
         for a, b in zip(pts[:-1], pts[1:]):
             u = np.concatenate([[0.0], self.geometry.kinks(a, b), [1.0]])

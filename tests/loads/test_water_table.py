@@ -103,6 +103,18 @@ def test_pore_pressure_resultant_exact():
     assert poly.pore_pressure_resultant([(10, 0), (20, 10)], 0.0) == pytest.approx(GAMMA_W * 0.5 * 2 * math.sqrt(200))
 
 
+def test_pore_pressure_on_a_polyline_crossing_a_plane_table_sums_its_submerged_pieces():
+    """A stepped line under a horizontal table at 3 m, p = γ_w (3 − y) below it: a riser from
+    5 m to 0 (γ_w 3²/2), a riser 0–1 m (mean 2.5 γ_w over 1 m), a tread at 1 m (2 γ_w over
+    4 m), a riser 1–4 m crossing the table (γ_w 2²/2), a tread at 4 m above the table (0), a
+    riser 4–2 m crossing it downwards (γ_w 1²/2): every case of the per-segment positive part,
+    summed at once."""
+    flat = WaterTable(PlaneTable((0.0, 0.0), 0.0), HeightSchedule.table([(0, 3.0)]))
+    line = [(0, 5), (0, 0), (0, 1), (4, 1), (4, 4), (8, 4), (8, 2)]
+    expected = GAMMA_W * (4.5 + 2.5 + 8.0 + 2.0 + 0.0 + 0.5)
+    assert flat.pore_pressure_resultant(line, 0.0) == pytest.approx(expected, rel=1e-12)
+
+
 def test_polyline_table_force_is_normal_to_the_local_segment():
     table = PolylineTable(((0, 0), (10, 0), (20, 10)))
     f = table.force_per_volume(np.array([(5.0, -1.0), (15.0, 4.0)]), GAMMA_W)
