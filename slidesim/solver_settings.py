@@ -41,6 +41,9 @@ class SolverSettings:
         symmetric: alternate forward and backward sweeps (still deterministic).
         relaxation: ω of projected successive over-relaxation, 0 < ω < 2; each local
             correction is scaled by ω before its projection (1: plain Gauss–Seidel).
+        stall_sweeps: stop a step's sweeps when a window of this many made less than 10 %
+            progress on the measure (the step is not converged and counted as such; Gauss–Seidel
+            methods); 0: sweep on to ``max_sweeps``.
         on_nonconvergence: "record" or "raise".
         method: "gauss_seidel" (nonlinear Gauss–Seidel, :mod:`slidesim.engine.nlgs`; the
             reference; serial, in contact order), "coloured_gauss_seidel" (the same sweeps
@@ -64,6 +67,7 @@ class SolverSettings:
     measure: str = "mean_impulse_change"
     symmetric: bool = False
     relaxation: float = 1.0
+    stall_sweeps: int = 0
     on_nonconvergence: str = "record"
     method: str = "gauss_seidel"
     acceleration: str = "none"
@@ -79,6 +83,8 @@ class SolverSettings:
             raise InputError("solver.relative_tolerance applies to a measure in m/s: set "
                              f"solver.measure to one of {list(VELOCITY_MEASURES)} or "
                              "relative_tolerance to 0")
+        if self.stall_sweeps < 0:
+            raise InputError(f"solver.stall_sweeps = {self.stall_sweeps}: must be ≥ 0 (0: off)")
         if self.max_sweeps < 1 or self.min_sweeps < 1 or self.min_sweeps > self.max_sweeps:
             raise InputError("solver: need 1 ≤ min_sweeps ≤ max_sweeps")
         if self.measure not in MEASURES:

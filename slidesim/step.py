@@ -246,7 +246,7 @@ def solve_contacts(sim, v_free, omega_free, line_v_free, line_v_minus, restituti
         nlgs.warm_start(problems, bodies)
         params = nlgs.SolverParams(tolerance, settings.max_sweeps, settings.min_sweeps,
                                    nlgs.MEASURES[settings.measure], settings.symmetric,
-                                   settings.relaxation)
+                                   settings.relaxation, settings.stall_sweeps)
         grouping = GROUPINGS[settings.method]
         domain = (domain_gs.disk_domains(disks.x, domain_gs.DOMAINS)
                   if grouping == gauss_seidel.SLABS else NO_DOMAINS)

@@ -43,6 +43,11 @@ def sweep_groups(p, b, grouping, domain):
     return order, ptr, offsets, partial, grouping
 
 
+STALL_FACTOR = 0.9
+"""A window of ``stall_sweeps`` sweeps whose lowest measure is above this fraction of the
+lowest before it made no progress: the sweeps have stalled."""
+
+
 @njit(cache=True)
 def converged_after(params, sweeps, measure):
     """The stopping rule: the sweep's measure under the tolerance, after min_sweeps."""
@@ -70,7 +75,9 @@ def measured_sweep(groups, rows, params, sweeps, previous_sum_n):
 def solve(p, b, params, grouping, domain):
     """Sweeps in the order ``grouping`` (SERIAL, COLOURED or SLABS; ``domain``: (n,) int64, each
     disk's slab, :func:`~slidesim.engine.domain_gs.disk_domains`, read with SLABS only) until
-    the convergence measure < tolerance (after ``min_sweeps``) or ``max_sweeps``. On entry ``b`` holds the warm-started velocities, on return v⁺, and
+    the convergence measure < tolerance (after ``min_sweeps``), ``max_sweeps``, or a stall
+    (``params.stall_sweeps`` > 0: a window of that many sweeps whose lowest measure is above
+    STALL_FACTOR × the lowest before it; not converged). On entry ``b`` holds the warm-started velocities, on return v⁺, and
     ``p.impulse`` the solution. Returns (sweeps, final measure, converged); a NaN measure stops
     the sweeps (not converged)."""
     groups = sweep_groups(p, b, grouping, domain)
@@ -79,11 +86,19 @@ def solve(p, b, params, grouping, domain):
     measure = 0.0
     converged = groups[0].shape[0] == 0
     previous_sum_n = 0.0
+    best_before = np.inf  # the lowest measure before the current window, and in it
+    best_in_window = np.inf
     while not converged and sweeps < params.max_sweeps:
         measure, previous_sum_n = measured_sweep(groups, rows, params, sweeps, previous_sum_n)
         sweeps += 1
         if np.isnan(measure):
             break
         converged = converged_after(params, sweeps, measure)
+        best_in_window = min(best_in_window, measure)
+        if params.stall_sweeps > 0 and sweeps % params.stall_sweeps == 0:
+            if best_in_window > STALL_FACTOR * best_before:
+                break  # stalled: not converged, and more sweeps would not change that soon
+            best_before = min(best_before, best_in_window)
+            best_in_window = np.inf
     unpack(rows, p, b)
     return sweeps, measure, converged

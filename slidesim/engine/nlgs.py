@@ -84,6 +84,7 @@ class SolverParams(NamedTuple):
     measure: int  # one of MEASURES' values
     symmetric: bool  # alternate forward and backward sweeps
     relaxation: float  # ω of the projected over-relaxation; 1: plain Gauss–Seidel
+    stall_sweeps: int = 0  # stop when a window of this many sweeps gained < 10 %; 0: never
 
 
 class StepStart(NamedTuple):

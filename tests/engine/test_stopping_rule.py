@@ -109,3 +109,32 @@ def test_the_case_files_know_the_solvers_measures():
 
     assert set(STOPPING_DEFAULTS) == set(MEASURES)
     assert set(VELOCITY_MEASURES) == set(solver_settings.VELOCITY_MEASURES)
+
+
+def test_a_stalled_step_stops_at_a_window_without_progress_and_counts_as_not_converged():
+    """The beam's first step at a tolerance Gauss–Seidel cannot reach (1e-12 m/s): the chain of
+    40 disks corrects by about one contact a sweep, so the largest correction falls slowly.
+    With stall_sweeps 50 the sweeps stop at the first 50-sweep window that cut the measure by
+    less than 10 %, a multiple of 50 and well before the cap, and the step is not converged.
+    Steps that converge before a window ends are not touched: at 1e-2 m/s (2–6 sweeps a step)
+    the rule changes no bit."""
+    tight = dict(tolerance=1e-12, max_sweeps=5000, measure="max_velocity_change")
+    capped = bonded_beam(**tight).step()
+    stalled_sim = bonded_beam(**tight, stall_sweeps=50)
+    stalled = stalled_sim.step()
+    assert not capped.converged and capped.sweeps == 5000
+    assert not stalled.converged and stalled.sweeps % 50 == 0 and stalled.sweeps < 5000
+    assert stalled_sim.nonconverged_steps == 1
+    easy = dict(tolerance=1e-2, max_sweeps=5000, measure="max_velocity_change")
+    plain, ruled = bonded_beam(**easy), bonded_beam(**easy, stall_sweeps=50)
+    for _ in range(20):
+        a, b = plain.step(), ruled.step()
+        assert a.converged and b.converged and a.sweeps == b.sweeps
+    assert np.array_equal(plain.disks.v, ruled.disks.v)
+
+
+def test_stall_sweeps_is_checked_where_it_enters():
+    from slidesim.errors import InputError
+
+    with pytest.raises(InputError, match="stall_sweeps"):
+        SolverSettings(stall_sweeps=-1)
