@@ -42,8 +42,9 @@ class SolverSettings:
         relaxation: ω of projected successive over-relaxation, 0 < ω < 2; each local
             correction is scaled by ω before its projection (1: plain Gauss–Seidel).
         stall_sweeps: stop a step's sweeps when a window of this many made less than 10 %
-            progress on the measure (the step is not converged and counted as such; Gauss–Seidel
-            methods); 0: sweep on to ``max_sweeps``.
+            progress on the measure (the step is not converged and counted as such; the plain
+            Gauss–Seidel methods: Anderson has its own restart, mprgp ignores it); 0: sweep on
+            to ``max_sweeps``.
         on_nonconvergence: "record" or "raise".
         method: "gauss_seidel" (nonlinear Gauss–Seidel, :mod:`slidesim.engine.nlgs`; the
             reference; serial, in contact order), "coloured_gauss_seidel" (the same sweeps

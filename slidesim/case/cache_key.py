@@ -12,10 +12,12 @@ from slidesim.case.loaded import LoadedCase
 if TYPE_CHECKING:  # pragma: no cover
     from slidesim.scene.crosssection import CrossSection
 
-CACHE_FORMAT = 2
+CACHE_FORMAT = 3
 """Bumped when the content hashed by :func:`case_cache_key` changes meaning, or the preparation
 it names makes another state (2: the pre-settle of a velocity-measure rule has its own stopping
-rule, ``slidesim.scene.relax.creep.PRE_SETTLE_STOPPING``)."""
+rule, ``slidesim.scene.relax.creep.PRE_SETTLE_STOPPING``; 3: the Gauss–Seidel sweep multiplies
+by the effective masses and projects with min/max, which changes the last bits of every
+relaxed state)."""
 
 
 CACHE_PARTS = ("deposited", "relaxed")

@@ -96,6 +96,13 @@ class SolverSpec(_Strict):
         "creeps; a floor of sweeps removes that creep (docs/engine.md, \"Sweeps in "
         "quasi-static packings\").",
     )
+    stall_sweeps: Integer = Field(
+        default=0,
+        ge=0,
+        description="Stop a step's Gauss–Seidel sweeps at a window of this many sweeps that "
+        "cut the convergence measure by less than 10 % (count; 0: sweep on to max_sweeps). "
+        "The step counts as not converged. docs/benchmarks.md, \"Stalled steps\".",
+    )
     convergence: Literal["mean_impulse_change", "sum_normal", "max_velocity_change",
                          "rms_velocity_change"] = Field(
         default="max_velocity_change",

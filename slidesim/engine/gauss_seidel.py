@@ -4,8 +4,9 @@
 One driver for the three orders: the serial sweep is the degenerate colouring of
 :func:`~slidesim.engine.coloured_gs.serial_groups` (every contact in the serial tail), the
 coloured one :func:`~slidesim.engine.coloured_gs.colour_contacts`, the slabs
-:func:`~slidesim.engine.domain_gs.domain_contacts`. The local solutions are those of :func:`slidesim.engine.nlgs.sweep_range` (eqs. 2.40–2.42,
-2.64–2.67, 2.70), on the step's rows (:mod:`slidesim.engine.contact_rows`).
+:func:`~slidesim.engine.domain_gs.domain_contacts`. The local solutions are those of
+:func:`slidesim.engine.nlgs.sweep_range` (eqs. 2.40–2.42, 2.64–2.67, 2.70), on the step's rows
+(:mod:`slidesim.engine.contact_rows`).
 """
 
 from __future__ import annotations
@@ -77,8 +78,8 @@ def solve(p, b, params, grouping, domain):
     disk's slab, :func:`~slidesim.engine.domain_gs.disk_domains`, read with SLABS only) until
     the convergence measure < tolerance (after ``min_sweeps``), ``max_sweeps``, or a stall
     (``params.stall_sweeps`` > 0: a window of that many sweeps whose lowest measure is above
-    STALL_FACTOR × the lowest before it; not converged). On entry ``b`` holds the warm-started velocities, on return v⁺, and
-    ``p.impulse`` the solution. Returns (sweeps, final measure, converged); a NaN measure stops
+    STALL_FACTOR × the lowest before it; not converged). On entry ``b`` holds the warm-started
+    velocities, on return v⁺, and ``p.impulse`` the solution. Returns (sweeps, final measure, converged); a NaN measure stops
     the sweeps (not converged)."""
     groups = sweep_groups(p, b, grouping, domain)
     rows = pack(p, b, DISK_DISK)

@@ -33,7 +33,7 @@ def solver_settings(case) -> SolverSettings:
     return SolverSettings(tolerance=s.tolerance, relative_tolerance=s.relative_tolerance,
                           max_sweeps=s.max_sweeps,
                           min_sweeps=s.min_sweeps, measure=s.convergence, method=s.method,
-                          acceleration=s.acceleration)
+                          acceleration=s.acceleration, stall_sweeps=s.stall_sweeps)
 
 
 def _bond_params(bond) -> dict[str, float]:
