@@ -21,8 +21,7 @@ import time
 
 import numpy as np
 
-from slidesim import step as phases
-from slidesim.bench import bench_pile
+from slidesim.bench import bench_pile, captured_step
 from slidesim.engine import nlgs
 
 try:
@@ -50,24 +49,6 @@ def case_slab(case_path: str, cache_dir: str, steps: int):
     for _ in range(steps):
         sim.step()
     return sim
-
-
-def captured_step(sim):
-    """(LocalProblems, Bodies) of the next step of ``sim``, warm start applied."""
-    captured = {}
-    original = nlgs.warm_start
-
-    def keep(p, b):
-        original(p, b)
-        captured["p"] = nlgs.LocalProblems(*(np.array(a, copy=True) for a in p))
-        captured["b"] = nlgs.Bodies(*(np.array(a, copy=True) for a in b))
-
-    phases.nlgs.warm_start = keep
-    try:
-        sim.step()
-    finally:
-        phases.nlgs.warm_start = original
-    return captured["p"], captured["b"]
 
 
 def main() -> None:

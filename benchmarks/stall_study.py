@@ -26,6 +26,7 @@ import warnings
 import numpy as np
 
 from slidesim import step as phases
+from slidesim.bench import capturing_local_problems
 from slidesim.case import load_case
 from slidesim.engine import gauss_seidel, nlgs
 from slidesim.run import scene_from_case
@@ -55,17 +56,8 @@ def main() -> None:
     sim = scene.sim
     settings = sim.solver
     measure = nlgs.MEASURES[settings.measure]
-    captured = {}
-    original = nlgs.warm_start
-
-    def keep(p, b):
-        original(p, b)
-        captured["p"] = nlgs.LocalProblems(*(np.array(a, copy=True) for a in p))
-        captured["b"] = nlgs.Bodies(*(np.array(a, copy=True) for a in b))
-
-    phases.nlgs.warm_start = keep
     found = 0
-    try:
+    with capturing_local_problems() as captured:
         while sim.t < args.until and found < args.steps:
             for hook in scene.hooks:
                 hook(sim)
@@ -96,8 +88,6 @@ def main() -> None:
                     "velocity_error_mps": dv, "spin_error_mps": dspin,
                     "error_in_tolerances": max(dv, dspin) / tolerance, "cpu_s": round(cpu, 4),
                     "reference_measure_mps": ref[1]}), flush=True)
-    finally:
-        phases.nlgs.warm_start = original
 
 
 if __name__ == "__main__":

@@ -27,6 +27,7 @@ Timings use ``time.perf_counter``; numba kernels are compiled (and cached) befor
 from __future__ import annotations
 
 import time
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, replace
 
 import numpy as np
@@ -34,6 +35,7 @@ import numpy as np
 from slidesim import step as phases
 from slidesim.packing import settled_pile
 from slidesim.bench_defaults import SIZES, SOLVERS
+from slidesim.engine import nlgs
 from slidesim.loads.base import GRAVITY_M_S2
 from slidesim.simulation import SolverSettings
 
@@ -327,3 +329,31 @@ def run_benchmarks(sizes=SIZES, steps: int = 20, tolerance: float = 1e-3,
                     "points": [asdict(p) for p in points]},
         "wall_s": time.perf_counter() - t0,
     }
+
+
+@contextmanager
+def capturing_local_problems():
+    """Within the block, every step's local problems and warm-started bodies are copied into
+    the yielded dict (``"p"``: :class:`~slidesim.engine.nlgs.LocalProblems`, ``"b"``:
+    :class:`~slidesim.engine.nlgs.Bodies`) before the sweeps: a step's contact problem to solve
+    again, as the benchmarks of the sweep do."""
+    captured: dict = {}
+    original = nlgs.warm_start
+
+    def keep(p, b):
+        original(p, b)
+        captured["p"] = nlgs.LocalProblems(*(np.array(a, copy=True) for a in p))
+        captured["b"] = nlgs.Bodies(*(np.array(a, copy=True) for a in b))
+
+    phases.nlgs.warm_start = keep
+    try:
+        yield captured
+    finally:
+        phases.nlgs.warm_start = original
+
+
+def captured_step(sim):
+    """(LocalProblems, Bodies) of the next step of ``sim`` (taken), warm start applied."""
+    with capturing_local_problems() as captured:
+        sim.step()
+    return captured["p"], captured["b"]

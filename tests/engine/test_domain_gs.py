@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from slidesim.bench import captured_step
 from slidesim.engine import contact_rows, domain_gs, nlgs
 from slidesim.packing import settled_pile
 from slidesim.simulation import Simulation, SolverSettings
@@ -21,33 +22,13 @@ def test_slabs_cut_the_longer_side_into_equal_counts():
     assert np.array_equal(tall, domain)  # the same cut across y when y is the longer side
 
 
-def _captured(sim):
-    """(LocalProblems, Bodies) of sim's next step, warm start applied, and its positions."""
-    captured = {}
-    original = nlgs.warm_start
-
-    def keep(p, b):
-        original(p, b)
-        captured["p"] = nlgs.LocalProblems(*(np.array(a, copy=True) for a in p))
-        captured["b"] = nlgs.Bodies(*(np.array(a, copy=True) for a in b))
-
-    from slidesim import step as phases
-
-    phases.nlgs.warm_start = keep
-    try:
-        sim.step()
-    finally:
-        phases.nlgs.warm_start = original
-    return captured["p"], captured["b"]
-
-
 def test_a_slab_sweep_is_the_serial_sweep_in_the_slab_order():
     """Slabs share no body, so sweeping them at once is sweeping them one after the other:
     20 slab sweeps give the same bits as 20 serial sweeps over the order slab 0, slab 1,
     interface, forward and backward."""
     sim = settled_pile(400, mu_s=0.4, mu_r=0.1, sigma_a=2e4, wall_mu_s=0.2, dt=1e-3,
                        solver=SolverSettings(tolerance=1e-3, max_sweeps=500), settle_steps=30)
-    p, b = _captured(sim)
+    p, b = captured_step(sim)
     domain = domain_gs.disk_domains(sim.disks.x, domain_gs.DOMAINS)
     order, ptr = domain_gs.domain_contacts(p.i, p.j, p.kind, p.active, b.seg_body,
                                            b.line_inv_mass, domain, domain_gs.DOMAINS)
