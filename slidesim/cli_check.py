@@ -36,17 +36,18 @@ def check_command(ctx: click.Context, case: Path, as_json: bool) -> None:
         return
     validated = loaded.case
     resolved = validated.resolved()
-    size = validated.size_estimate
+    size = loaded.size
+    section_notes = list(loaded.section.notes)
     if as_json:
         estimate = {"size_estimate": size.as_dict()} if size is not None else {}
-        notes = {"section_notes": validated.section_notes} if validated.section_notes else {}
+        notes = {"section_notes": section_notes} if section_notes else {}
         mappings = {name: dataclasses.asdict(m.strength_mapping)
                     for name, m in validated.materials.items() if m.strength_mapping is not None}
         targets = {"strength_targets": mappings} if mappings else {}
         click.echo(json.dumps({**resolved, **estimate, **notes, **targets}, ensure_ascii=False))
         return
     click.echo(f"# {case}: valid")
-    for note in validated.section_notes:
+    for note in section_notes:
         click.echo(f"# note: {note}")
     if size is not None:
         click.echo(f"# size: {size.summary()}")

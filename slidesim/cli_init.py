@@ -84,13 +84,13 @@ def init_command(out_dir: Path, dip_deg, length_m, thicknesses, d_min_m, d_max_m
     section_path.write_text(json.dumps(to_geojson(section), indent=1) + "\n")
     case_path.write_text(simple_case_text(opts, SECTION_NAME))
     try:
-        case = load_case(case_path).case
+        loaded = load_case(case_path)
     except CaseError as exc:  # e.g. grains larger than a layer: say which option to change
         for p in (case_path, section_path):
             p.unlink(missing_ok=True)
         raise InputError("these options make an invalid case (nothing written):\n"
                          + "\n".join(f"  - {p}" for p in exc.problems)) from None
-    size = case.size_estimate
+    size = loaded.size
     if as_json:
         click.echo(json.dumps({"ok": True, "case": str(case_path), "section": str(section_path),
                                "size_estimate": size.as_dict() if size else None}))

@@ -128,7 +128,6 @@ def _check_section(case: Case, problems: list[Problem]) -> CrossSection | None:
             problems[:] = [p for p in problems
                            if not (p.path.startswith("section.domains") and "degrees" in p.message)]
         return None
-    case._section_notes = list(getattr(cs, "notes", []))
     if sec.file is not None:
         case._domain_materials = {
             k: (v if v is not None else k)

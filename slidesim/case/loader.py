@@ -91,13 +91,14 @@ def parse_case(
     case._source_text = source_text
     case._source_path = Path(source_path).resolve() if source_path is not None else None
     case._base_dir = Path(base_dir).resolve()
-    problems, section = _cross_check(case)
+    problems, section, size = _cross_check(case)
     if problems:
         raise CaseError(problems, source_path)
-    return LoadedCase(case, section)
+    return LoadedCase(case, section, size)
 
-def _cross_check(case: Case) -> tuple[list[Problem], CrossSection | None]:
-    """The problems found across the case, and its cross-section (None where it failed)."""
+def _cross_check(case: Case) -> tuple[list[Problem], CrossSection | None, Any]:
+    """The problems found across the case, its cross-section (None where it failed) and the
+    scene's :class:`~slidesim.scene.size_estimate.SizeEstimate` (None where not reached)."""
     problems: list[Problem] = []
     _check_materials(case, problems)
     _check_solver_run(case, problems)
@@ -105,11 +106,12 @@ def _cross_check(case: Case) -> tuple[list[Problem], CrossSection | None]:
     if case._line_roles or case._domain_materials:  # names known (else the section failed)
         _check_names(case, problems)
         _check_triggers(case, section, problems)
+    size = None
     if not problems and section is not None:
         from slidesim.scene.size_estimate import estimate, size_problem
 
-        case._size = estimate(case, section)
-        too_big = size_problem(case, case._size)
+        size = estimate(case, section)
+        too_big = size_problem(case, size)
         if too_big:
             problems.append(Problem(*too_big))
-    return problems, section
+    return problems, section, size

@@ -48,18 +48,6 @@ class Case(_Strict):
     _base_dir: Path = PrivateAttr(default_factory=Path.cwd)
     _domain_materials: dict[str, str] = PrivateAttr(default_factory=dict)
     _line_roles: dict[str, str] = PrivateAttr(default_factory=dict)
-    _size: Any = PrivateAttr(default=None)
-    _section_notes: list[str] = PrivateAttr(default_factory=list)
-
-    @property
-    def section_notes(self) -> list[str]:
-        """What reading the section file changed (Z dropped, parts joined, units converted)."""
-        return list(self._section_notes)
-
-    @property
-    def size_estimate(self) -> Any:
-        """The :class:`~slidesim.scene.size_estimate.SizeEstimate` made when validated."""
-        return self._size
 
     @property
     def source_text(self) -> str:

@@ -23,8 +23,13 @@ def loaded() -> LoadedCase:
 def test_the_case_carries_no_geometry(loaded):
     case = loaded.case
     assert type(case) is Case
-    assert not hasattr(case, "cross_section") and not hasattr(case, "_cross_section")
-    assert "_cross_section" not in (case.__pydantic_private__ or {})
+    for scene_object in ("cross_section", "size_estimate", "section_notes"):
+        assert not hasattr(case, scene_object) and not hasattr(case, f"_{scene_object}")
+    private = case.__pydantic_private__ or {}
+    assert "_cross_section" not in private and "_size" not in private
+    # what validation learnt of the scene sits beside the case
+    assert loaded.size is not None and loaded.size.as_dict()
+    assert isinstance(loaded.section.notes, list)
     # every field is plain data: the dump validates again to the same fields
     assert Case.model_validate(case.model_dump()).model_dump() == case.model_dump()
     assert Case.model_validate(case.model_dump(mode="json")).model_dump() == case.model_dump()

@@ -58,7 +58,7 @@ def test_qgis_layers_and_lines_in_two_files_make_a_valid_case(tmp_path):
     assert cs.domain_names == ["L1", "L2"] and cs.line_names == ["SR", "BF", "HS"]
     assert cs.domain("L2").material == "clay"
     assert shapely.get_coordinates(cs.domain("L1").polygon).shape[1] == 2
-    assert any("Z coordinates dropped" in n for n in loaded.case.section_notes)
+    assert any("Z coordinates dropped" in n for n in loaded.section.notes)
     np.testing.assert_allclose(cs.line("SR").points, LINES["SR"][1])
 
 
