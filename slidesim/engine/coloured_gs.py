@@ -69,15 +69,22 @@ def colour_contacts(i, j, kind, active, seg_body, line_inv_mass, n_disks):
             used[a] |= bit
             if kind[c] == DISK_DISK:
                 used[j[c]] |= bit
-    colour_ptr = np.cumsum(count)
-    fill = colour_ptr[:-1].copy()
-    order = np.empty(colour_ptr[-1], np.int64)
-    for c in range(nc):
-        k = colour[c]
+    return grouped(colour, count)
+
+
+@njit(cache=True)
+def grouped(group, count):
+    """(order, ptr): the contacts c with group[c] ≥ 0 in group order, in contact order within a
+    group, group k at order[ptr[k]:ptr[k+1]]; ``count[k + 1]`` holds group k's size."""
+    ptr = np.cumsum(count)
+    fill = ptr[:-1].copy()
+    order = np.empty(ptr[-1], np.int64)
+    for c in range(group.shape[0]):
+        k = group[c]
         if k >= 0:
             order[fill[k]] = c
             fill[k] += 1
-    return order, colour_ptr
+    return order, ptr
 
 
 @njit(cache=True)

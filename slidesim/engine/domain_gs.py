@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from slidesim.engine.coloured_gs import grouped
 from slidesim.engine.nlgs import sweep_range
 from slidesim.state import DISK_DISK
 
@@ -68,15 +69,7 @@ def domain_contacts(i, j, kind, active, seg_body, line_inv_mass, domain, n_domai
                 d = n_domains
         group[c] = d
         count[d + 1] += 1
-    domain_ptr = np.cumsum(count)
-    fill = domain_ptr[:-1].copy()
-    order = np.empty(domain_ptr[-1], np.int64)
-    for c in range(nc):
-        d = group[c]
-        if d >= 0:
-            order[fill[d]] = c
-            fill[d] += 1
-    return order, domain_ptr
+    return grouped(group, count)
 
 
 @njit(cache=True, parallel=True)

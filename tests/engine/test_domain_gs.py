@@ -8,7 +8,7 @@ import numpy as np
 from slidesim.bench import captured_step
 from slidesim.engine import contact_rows, domain_gs, nlgs
 from slidesim.packing import settled_pile
-from slidesim.simulation import Simulation, SolverSettings
+from slidesim.simulation import SolverSettings
 from slidesim.state import DISK_DISK
 
 
@@ -49,26 +49,3 @@ def test_a_slab_sweep_is_the_serial_sweep_in_the_slab_order():
             nlgs.sweep_range(order, 0, len(order), serial_rows, backward, 1.0, measure)
         assert np.array_equal(slab_rows.contact, serial_rows.contact)
         assert np.array_equal(slab_rows.body, serial_rows.body)
-
-
-def test_contacts_on_a_moving_line_are_at_the_interface():
-    sim = Simulation(dt=1e-3, solver=SolverSettings(method="domain_gauss_seidel"))
-    sim.add_domain("grains", mu_s=0.3)
-    sim.add_line("floor", [(-5.0, 0.0), (5.0, 0.0)])
-    sim.add_line("piston", [(5.0, 2.0), (-5.0, 2.0)])
-    sim.drive_line("piston", force=(0.0, -1e4), mass=100.0, free_axes=(False, True))
-    sim.set_interaction("grains", "floor", mu_s=0.3)
-    sim.set_interaction("grains", "piston", mu_s=0.3)
-    sim.add_disks("grains", x=np.column_stack([np.linspace(-4, 4, 5), np.full(5, 1.0)]), r=1.0)
-    sim.step()
-    c = sim.contacts
-    domain = domain_gs.disk_domains(sim.disks.x, 2)
-    order, ptr = domain_gs.domain_contacts(c.i, c.j, c.kind, np.ones(c.n, np.bool_),
-                                           sim.segments.body, sim.lines.inv_mass, domain, 2)
-    line_body = np.where(c.kind != DISK_DISK,
-                         sim.segments.body[np.where(c.kind != DISK_DISK, c.j, 0)], -1)
-    on_piston = np.flatnonzero(line_body == sim.lines.names.index("piston"))
-    interface = set(order[ptr[-2]:ptr[-1]].tolist())
-    assert len(on_piston) == 5 and set(on_piston.tolist()) <= interface
-    for k in interface - set(on_piston.tolist()):  # the rest: pairs across the cut
-        assert c.kind[k] == DISK_DISK and domain[c.i[k]] != domain[c.j[k]]

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from slidesim.case import SolverSpec
-from slidesim.engine import coloured_gs
+from slidesim.engine import coloured_gs, domain_gs
 from slidesim.errors import InputError
 from slidesim.packing import settled_pile
 from slidesim.simulation import Simulation, SolverSettings
@@ -79,6 +79,14 @@ def test_contacts_on_a_moving_line_are_solved_serially():
     line_body = np.where(c.kind != DISK_DISK, sim.segments.body[np.where(c.kind != DISK_DISK, c.j, 0)], -1)
     on_piston = np.flatnonzero(line_body == sim.lines.names.index("piston"))
     assert len(on_piston) == 5 and set(tail) == set(on_piston)
+    # the two-slab order puts them at its interface, beside the pairs across the cut
+    domain = domain_gs.disk_domains(sim.disks.x, 2)
+    order, ptr = domain_gs.domain_contacts(c.i, c.j, c.kind, np.ones(c.n, np.bool_),
+                                           sim.segments.body, sim.lines.inv_mass, domain, 2)
+    interface = set(order[ptr[-2]:ptr[-1]].tolist())
+    assert set(on_piston.tolist()) <= interface
+    for k in interface - set(on_piston.tolist()):
+        assert c.kind[k] == DISK_DISK and domain[c.i[k]] != domain[c.j[k]]
 
 
 @pytest.mark.parametrize("method", ["coloured_gauss_seidel", "domain_gauss_seidel", "mprgp"])
