@@ -24,20 +24,16 @@ import numpy as np
 from slidesim.bench import bench_pile, captured_step
 from slidesim.engine import nlgs
 
-try:
-    from slidesim.engine.domain_gs import DOMAINS, disk_domains
-    from slidesim.engine.gauss_seidel import SERIAL, SLABS
-    from slidesim.engine.gauss_seidel import solve as _solve
+from slidesim.engine.domain_gs import DOMAINS, disk_domains
+from slidesim.engine.gauss_seidel import SERIAL, SLABS
+from slidesim.engine.gauss_seidel import solve as _solve
 
-    def serial_solve(p, b, params, x=None):
-        if x is None:
-            return _solve(p, b, params, SERIAL, np.zeros(0, np.int64))
-        return _solve(p, b, params, SLABS, disk_domains(x, DOMAINS))
-except ImportError:  # before the slabs, the driver took a flag ``coloured``
-    from slidesim.engine.gauss_seidel import solve as _solve
 
-    def serial_solve(p, b, params, x=None):
-        return _solve(p, b, params, False)
+def serial_solve(p, b, params, x=None):
+    """The step's sweeps in contact order, or by slabs of the positions ``x`` if given."""
+    if x is None:
+        return _solve(p, b, params, SERIAL, np.zeros(0, np.int64))
+    return _solve(p, b, params, SLABS, disk_domains(x, DOMAINS))
 
 
 def case_slab(case_path: str, cache_dir: str, steps: int):
